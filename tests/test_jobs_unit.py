@@ -27,7 +27,7 @@ from app.jobs.errors import (
 )
 from app.jobs.memory_store import MemoryJobStore, MemoryQueue
 from app.jobs.model import Job, JobStatus
-from app.jobs.ports import JobUpdate
+from app.jobs.ports import JobOutcome, JobUpdate, ProgressUpdate, Submission
 from app.jobs.runner import JobRunner
 from app.jobs.service import JobService
 from app.settings import Settings
@@ -222,7 +222,7 @@ def test_runner_skips_unknown_cancelled_and_finished_jobs(rig: Rig) -> None:
 
 def test_runner_fails_a_bad_job_with_its_message(rig: Rig) -> None:
     job = Job(id="f" * 32, name="x", status=JobStatus.QUEUED, created_at=1.0, spec_sha256="-")
-    rig.store.create(job, json.dumps({"model": "nope"}))
+    rig.store.create(Submission(job, json.dumps({"model": "nope"})))
     outcome = rig.runner.start(job.id)
     assert outcome.startswith("failed: ValidationError")
     failed = rig.service.get(job.id)
@@ -278,21 +278,24 @@ def test_runner_waits_out_a_store_outage(rig: Rig) -> None:
 def test_memory_store_keeps_the_state_rules() -> None:
     store = MemoryJobStore(clock=lambda: 42.0)
     job = Job(id="a" * 32, name="n", status=JobStatus.QUEUED, created_at=1.0, spec_sha256="s")
-    assert store.create(job, "{}", "key") == (job.id, True)
-    assert store.create(dataclasses.replace(job, id="b" * 32), "{}", "key") == (job.id, False)
-    assert store.report_progress(job.id, 0.5, "x", None, 1) is False  # not running yet
+    assert store.create(Submission(job, "{}", "key")) == (job.id, True)
+    other = dataclasses.replace(job, id="b" * 32)
+    assert store.create(Submission(other, "{}", "key")) == (job.id, False)
+    assert store.report_progress(job.id, ProgressUpdate(0.5, "x")) is False  # not running yet
     assert store.begin_attempt(job.id, "part:0", "p0") == 1
     assert store.begin_attempt(job.id, "part:1", "p1") == 1
-    assert store.report_progress(job.id, 1.0, "a", 0, 2)
-    assert store.report_progress(job.id, 0.5, "b", 1, 2)
+    assert store.report_progress(job.id, ProgressUpdate(3.0, "a", 0, 2))  # clamped to 1
+    assert store.report_progress(job.id, ProgressUpdate(0.5, "b" * 600, 1, 2))
     got = store.get(job.id)
     assert got is not None and got.progress == pytest.approx(0.97 * 1.5 / 2)
+    assert got.stage == "b" * 500
     assert store.update(job.id, JobUpdate(progress=7.0, warnings=("w1", "w2")))
     got = store.get(job.id)
     assert got is not None and got.progress == 1.0 and got.warnings == ["w1", "w2"]
-    assert not store.finish(job.id, JobStatus.FAILED, from_statuses=frozenset({JobStatus.QUEUED}))
-    assert store.finish(job.id, JobStatus.SUCCEEDED, JobUpdate(evaluations=5))
-    assert not store.finish(job.id, JobStatus.FAILED)  # a status only moves forward
+    queued_only = JobOutcome(JobStatus.FAILED, from_statuses=frozenset({JobStatus.QUEUED}))
+    assert not store.finish(job.id, queued_only)
+    assert store.finish(job.id, JobOutcome(JobStatus.SUCCEEDED, JobUpdate(evaluations=5)))
+    assert not store.finish(job.id, JobOutcome(JobStatus.FAILED))  # a status only moves forward
     assert not store.update(job.id, JobUpdate(stage="late"))
     got = store.get(job.id)
     assert got is not None
@@ -300,9 +303,10 @@ def test_memory_store_keeps_the_state_rules() -> None:
     assert store.begin_attempt(job.id, "job", "again") is None
     assert store.claim_dispatch(job.id) and not store.claim_dispatch(job.id)
     with pytest.raises(ValueError, match="finished status"):
-        store.finish(job.id, JobStatus.RUNNING)
+        JobOutcome(JobStatus.RUNNING)
     assert store.delete(job.id) and not store.delete(job.id)
-    assert store.create(dataclasses.replace(job, id="c" * 32), "{}", "key")[1]  # key released
+    again = dataclasses.replace(job, id="c" * 32)
+    assert store.create(Submission(again, "{}", "key"))[1]  # the key was released
 
 
 # ---------------------------------------------------------------- leases, fences, capacity
@@ -344,10 +348,10 @@ def test_a_stale_attempts_writes_are_refused_after_its_lease_is_reaped() -> None
     assert reaper.reap_once() == []  # claimed once: not requeued again within the grace
     # the old attempt is fenced out at once, before any new attempt starts
     assert not store.renew_lease(job.id, old, 20.0)
-    assert not store.report_progress(job.id, 0.5, "late", None, 1, fence=old)
+    assert not store.report_progress(job.id, ProgressUpdate(0.5, "late"), fence=old)
     assert not store.update(job.id, JobUpdate(stage="late"), fence=old)
     assert not store.put_artifact(job.id, "result", "{}", fence=old)
-    assert not store.finish(job.id, JobStatus.SUCCEEDED, fence=old)
+    assert not store.finish(job.id, JobOutcome(JobStatus.SUCCEEDED), fence=old)
     # the requeued start runs attempt 2 to the end; the result is stored once
     runner = JobRunner(store, progress_interval_s=0.0, lease_s=20.0)
     assert runner.start(job.id) == "succeeded"

@@ -22,7 +22,15 @@ from typing import Any, ParamSpec, TypeVar
 
 from app.jobs.errors import QueueFullError, StoreUnavailableError
 from app.jobs.model import ACTIVE, Job, JobStatus
-from app.jobs.ports import BUSY, Fence, JobUpdate, Reaped, clamp_fraction, finish_sources
+from app.jobs.ports import (
+    BUSY,
+    Fence,
+    JobOutcome,
+    JobUpdate,
+    ProgressUpdate,
+    Reaped,
+    Submission,
+)
 
 __all__ = ["MemoryJobStore", "MemoryQueue"]
 
@@ -81,6 +89,11 @@ class MemoryJobStore:
         entry = self._jobs.get(job_id)
         return entry if entry is not None and entry.job.status in ACTIVE else None
 
+    def _held(self, job_id: str, fence: Fence | None) -> _Entry | None:
+        """The job's entry if ``fence`` (if given) still holds its slot."""
+        entry = self._jobs.get(job_id)
+        return entry if entry is not None and entry.fenced(fence) else None
+
     @staticmethod
     def _apply(job: Job, update: JobUpdate | None) -> None:
         for name, value in (update.changes() if update else {}).items():
@@ -96,21 +109,15 @@ class MemoryJobStore:
         return sum(1 for e in self._jobs.values() if e.job.status == JobStatus.QUEUED)
 
     @_guarded
-    def create(
-        self,
-        job: Job,
-        spec_json: str,
-        idempotency_key: str | None = None,
-        *,
-        max_queued: int | None = None,
-    ) -> tuple[str, bool]:
-        if idempotency_key is not None and idempotency_key in self._idem:
-            return self._idem[idempotency_key], False
+    def create(self, new: Submission, *, max_queued: int | None = None) -> tuple[str, bool]:
+        job, key = new.job, new.idempotency_key
+        if key is not None and key in self._idem:
+            return self._idem[key], False
         if max_queued and self._queued() >= max_queued:
             raise QueueFullError(self._queued(), 0)
-        self._jobs[job.id] = _Entry(copy.deepcopy(job), spec_json, idem=idempotency_key)
-        if idempotency_key is not None:
-            self._idem[idempotency_key] = job.id
+        self._jobs[job.id] = _Entry(copy.deepcopy(job), new.spec_json, idem=key)
+        if key is not None:
+            self._idem[key] = job.id
         return job.id, True
 
     @_guarded
@@ -164,16 +171,16 @@ class MemoryJobStore:
 
     @_guarded
     def renew_lease(self, job_id: str, fence: Fence, lease_s: float) -> bool:
-        entry = self._jobs.get(job_id)
-        if entry is None or entry.job.status != JobStatus.RUNNING or not entry.fenced(fence):
+        entry = self._held(job_id, fence)
+        if entry is None or entry.job.status != JobStatus.RUNNING:
             return False
         entry.leases[fence.slot] = self.clock() + lease_s
         return True
 
     @_guarded
     def release_lease(self, job_id: str, fence: Fence) -> bool:
-        entry = self._jobs.get(job_id)
-        if entry is None or not entry.fenced(fence):
+        entry = self._held(job_id, fence)
+        if entry is None:
             return False
         entry.holders[fence.slot] = 0
         entry.leases.pop(fence.slot, None)
@@ -197,24 +204,17 @@ class MemoryJobStore:
 
     @_guarded
     def report_progress(
-        self,
-        job_id: str,
-        fraction: float,
-        stage: str,
-        part: int | None,
-        n_parts: int,
-        *,
-        fence: Fence | None = None,
+        self, job_id: str, progress: ProgressUpdate, *, fence: Fence | None = None
     ) -> bool:
-        entry = self._jobs.get(job_id)
-        if entry is None or entry.job.status != JobStatus.RUNNING or not entry.fenced(fence):
+        entry = self._held(job_id, fence)
+        if entry is None or entry.job.status != JobStatus.RUNNING:
             return False
-        p = clamp_fraction(fraction)
-        if part is not None:
-            entry.part_progress[part] = p
-            p = 0.97 * sum(entry.part_progress.values()) / max(n_parts, 1)
+        p = progress.fraction
+        if progress.part is not None:
+            entry.part_progress[progress.part] = p
+            p = 0.97 * sum(entry.part_progress.values()) / progress.n_parts
         entry.job.progress = round(p, 6)  # the Redis adapter stores "%.6f"
-        entry.job.stage = stage[:500]
+        entry.job.stage = progress.stage
         entry.job.updated_at = self.clock()
         return True
 
@@ -224,24 +224,15 @@ class MemoryJobStore:
         return entry is None or entry.job.status != JobStatus.RUNNING
 
     @_guarded
-    def finish(
-        self,
-        job_id: str,
-        status: JobStatus,
-        update: JobUpdate | None = None,
-        *,
-        from_statuses: frozenset[JobStatus] | None = None,
-        fence: Fence | None = None,
-    ) -> bool:
-        sources = finish_sources(status, from_statuses)
-        entry = self._jobs.get(job_id)
-        if entry is None or entry.job.status not in sources or not entry.fenced(fence):
+    def finish(self, job_id: str, outcome: JobOutcome, *, fence: Fence | None = None) -> bool:
+        entry = self._held(job_id, fence)
+        if entry is None or entry.job.status not in outcome.sources:
             return False
         now = self.clock()
-        entry.job.status = status
+        entry.job.status = outcome.status
         entry.job.finished_at = now
         entry.job.updated_at = now
-        self._apply(entry.job, update)
+        self._apply(entry.job, outcome.update)
         return True
 
     @_guarded
@@ -283,8 +274,8 @@ class MemoryJobStore:
     def put_artifact(
         self, job_id: str, name: str, text: str, *, fence: Fence | None = None
     ) -> bool:
-        entry = self._jobs.get(job_id)
-        if entry is None or not entry.fenced(fence):
+        entry = self._held(job_id, fence)
+        if entry is None:
             return False
         if name == "result":
             if name in entry.artifacts:
@@ -307,8 +298,8 @@ class MemoryJobStore:
     def put_figures(
         self, job_id: str, figures: Mapping[str, str], *, fence: Fence | None = None
     ) -> bool:
-        entry = self._jobs.get(job_id)
-        if entry is None or not entry.fenced(fence):
+        entry = self._held(job_id, fence)
+        if entry is None:
             return False
         entry.figures = dict(figures)
         return True
@@ -327,8 +318,8 @@ class MemoryJobStore:
     def put_part_result(
         self, job_id: str, index: int, text: str, *, fence: Fence | None = None
     ) -> bool:
-        entry = self._jobs.get(job_id)
-        if entry is None or not entry.fenced(fence):
+        entry = self._held(job_id, fence)
+        if entry is None:
             return False
         entry.parts[index] = text
         return True

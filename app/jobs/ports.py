@@ -1,7 +1,8 @@
 """The two things the jobs service needs from outside: a job store and a task queue.
 
-The ports speak the domain: :class:`~app.jobs.model.Job`, :class:`JobUpdate`, floats, ints and
-lists. How a job is written down (Redis hashes of strings, ...) is the adapter's business
+The ports speak the domain: :class:`~app.jobs.model.Job`, the value objects :class:`Submission`,
+:class:`ProgressUpdate`, :class:`JobOutcome` and :class:`JobUpdate`, floats, ints and lists.
+How a job is written down (Redis hashes of strings, ...) is the adapter's business
 (:mod:`app.jobs.redis_store`, :mod:`app.jobs.memory_store`).
 
 Every state change is conditional and atomic in the adapter: a status only moves forward, a
@@ -36,12 +37,14 @@ from app.jobs.model import ACTIVE, FINISHED, Job, JobStatus
 __all__ = [
     "BUSY",
     "Fence",
+    "JobOutcome",
     "JobStore",
     "JobUpdate",
+    "ProgressUpdate",
     "Reaped",
+    "Submission",
     "TaskQueue",
     "clamp_fraction",
-    "finish_sources",
 ]
 
 BUSY = 0
@@ -51,16 +54,6 @@ BUSY = 0
 def clamp_fraction(value: float) -> float:
     """A progress fraction brought into [0, 1]."""
     return min(max(float(value), 0.0), 1.0)
-
-
-def finish_sources(
-    status: JobStatus, from_statuses: frozenset[JobStatus] | None
-) -> frozenset[JobStatus]:
-    """The statuses :meth:`JobStore.finish` may move a job from (default: the live ones);
-    raises ``ValueError`` unless ``status`` is a finished one."""
-    if status not in FINISHED:
-        raise ValueError(f"finish needs a finished status, got {status.value}")
-    return from_statuses or ACTIVE
 
 
 @dataclass(frozen=True)
@@ -113,21 +106,67 @@ class JobUpdate:
         return bool(self.changes())
 
 
+@dataclass(frozen=True)
+class Submission:
+    """A new job as :meth:`JobStore.create` stores it: the (queued) job, its validated spec as
+    JSON text, and the client's Idempotency-Key that names it (``None``: none)."""
+
+    job: Job
+    spec_json: str
+    idempotency_key: str | None = None
+
+
+MAX_STAGE = 500
+"""The longest stage text a progress report stores (characters); a longer one is cut."""
+
+
+@dataclass(frozen=True)
+class ProgressUpdate:
+    """How far a running job (``part=None``) or its part ``part`` of ``n_parts`` has come.
+
+    Normalised on construction, so that every adapter stores the same: ``fraction`` clamped to
+    [0, 1], ``stage`` cut to :data:`MAX_STAGE` characters, ``n_parts`` at least 1.
+    """
+
+    fraction: float
+    stage: str
+    part: int | None = None
+    n_parts: int = 1
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "fraction", clamp_fraction(self.fraction))
+        object.__setattr__(self, "stage", self.stage[:MAX_STAGE])
+        object.__setattr__(self, "n_parts", max(self.n_parts, 1))
+
+
+@dataclass(frozen=True)
+class JobOutcome:
+    """How :meth:`JobStore.finish` ends a job: its finished ``status``, the ``update`` written
+    with it, and the statuses it may move the job from (``from_statuses``; ``None``: the live
+    ones, queued or running). Raises ``ValueError`` unless ``status`` is a finished one."""
+
+    status: JobStatus
+    update: JobUpdate | None = None
+    from_statuses: frozenset[JobStatus] | None = None
+
+    def __post_init__(self) -> None:
+        if self.status not in FINISHED:
+            raise ValueError(f"finish needs a finished status, got {self.status.value}")
+
+    @property
+    def sources(self) -> frozenset[JobStatus]:
+        """The statuses the job may be moved from."""
+        return self.from_statuses or ACTIVE
+
+
 class JobStore(Protocol):
     """The job registry and its artifacts (JSON and text only)."""
 
     def ping(self) -> None:
         """Raise :class:`StoreUnavailableError` unless the store answers."""
 
-    def create(
-        self,
-        job: Job,
-        spec_json: str,
-        idempotency_key: str | None = None,
-        *,
-        max_queued: int | None = None,
-    ) -> tuple[str, bool]:
-        """Store a new job and its spec: ``(job_id, True)``; or, if ``idempotency_key`` already
+    def create(self, new: Submission, *, max_queued: int | None = None) -> tuple[str, bool]:
+        """Store a new job and its spec: ``(job_id, True)``; or, if its idempotency key already
         made a job, ``(that job's id, False)`` and nothing is stored. With ``max_queued``, raises
         :class:`~app.jobs.errors.QueueFullError` if that many jobs are queued already."""
 
@@ -168,34 +207,19 @@ class JobStore(Protocol):
         leases of jobs that are no longer running are dropped."""
 
     def report_progress(
-        self,
-        job_id: str,
-        fraction: float,
-        stage: str,
-        part: int | None,
-        n_parts: int,
-        *,
-        fence: Fence | None = None,
+        self, job_id: str, progress: ProgressUpdate, *, fence: Fence | None = None
     ) -> bool:
-        """Progress of a running job (``part=None``) or of one of its ``n_parts`` parts (the
-        job's progress is then 0.97 × the mean of the parts'); ``fraction`` is clamped to [0, 1].
-        False if the job is not running."""
+        """Progress of a running job, or of one of its parts (the job's progress is then
+        0.97 × the mean of the parts'), stored with 6 decimals. False if the job is not running
+        or ``fence`` (if given) no longer holds its slot."""
 
     def stopped(self, job_id: str) -> bool:
         """Whether a worker should stop: the job is not running (cancelled, deleted, ...)."""
 
-    def finish(
-        self,
-        job_id: str,
-        status: JobStatus,
-        update: JobUpdate | None = None,
-        *,
-        from_statuses: frozenset[JobStatus] | None = None,
-        fence: Fence | None = None,
-    ) -> bool:
-        """Move a job to the finished ``status`` (stamping ``finished_at``) with ``update``, if
-        its status is in ``from_statuses`` (default: queued or running) and ``fence`` (if given)
-        still holds its slot; whether it moved."""
+    def finish(self, job_id: str, outcome: JobOutcome, *, fence: Fence | None = None) -> bool:
+        """Move a job to ``outcome.status`` (stamping ``finished_at``) with ``outcome.update``, if
+        its status is one of ``outcome.sources`` and ``fence`` (if given) still holds its slot;
+        whether it moved."""
 
     def update(self, job_id: str, update: JobUpdate, *, fence: Fence | None = None) -> bool:
         """Apply ``update`` to a live (queued or running) job; whether it was applied."""

@@ -44,7 +44,7 @@ import redis.exceptions
 
 from app.jobs.errors import QueueFullError, StoreUnavailableError
 from app.jobs.model import FINISHED, Job, JobStatus
-from app.jobs.ports import Fence, JobUpdate, Reaped, clamp_fraction, finish_sources
+from app.jobs.ports import Fence, JobOutcome, JobUpdate, ProgressUpdate, Reaped, Submission
 
 __all__ = ["RedisJobStore", "encode_value", "job_fields", "job_from_fields", "make_redis"]
 
@@ -409,14 +409,8 @@ class RedisJobStore:
         self.client.ping()
 
     @_translate
-    def create(
-        self,
-        job: Job,
-        spec_json: str,
-        idempotency_key: str | None = None,
-        *,
-        max_queued: int | None = None,
-    ) -> tuple[str, bool]:
+    def create(self, new: Submission, *, max_queued: int | None = None) -> tuple[str, bool]:
+        job, idempotency_key = new.job, new.idempotency_key
         fields: list[str] = []
         for k, v in job_fields(job).items():
             fields += [k, v]
@@ -432,7 +426,7 @@ class RedisJobStore:
             args=[
                 job.id,
                 repr(job.created_at),
-                spec_json,
+                new.spec_json,
                 self.idempotency_ttl_s,
                 "1" if idempotency_key else "0",
                 max(max_queued or 0, 0),
@@ -534,16 +528,8 @@ class RedisJobStore:
 
     @_translate
     def report_progress(
-        self,
-        job_id: str,
-        fraction: float,
-        stage: str,
-        part: int | None,
-        n_parts: int,
-        *,
-        fence: Fence | None = None,
+        self, job_id: str, progress: ProgressUpdate, *, fence: Fence | None = None
     ) -> bool:
-        fraction = clamp_fraction(fraction)
         return bool(
             self._progress(
                 keys=[
@@ -553,10 +539,10 @@ class RedisJobStore:
                 ],
                 args=[
                     *self._fence_args(fence),
-                    -1 if part is None else part,
-                    max(n_parts, 1),
-                    repr(fraction),
-                    stage[:500],
+                    -1 if progress.part is None else progress.part,
+                    progress.n_parts,
+                    repr(progress.fraction),
+                    progress.stage,
                     repr(time.time()),
                 ],
             )
@@ -568,23 +554,15 @@ class RedisJobStore:
         return status != JobStatus.RUNNING.value
 
     @_translate
-    def finish(
-        self,
-        job_id: str,
-        status: JobStatus,
-        update: JobUpdate | None = None,
-        *,
-        from_statuses: frozenset[JobStatus] | None = None,
-        fence: Fence | None = None,
-    ) -> bool:
-        allowed = sorted(s.value for s in finish_sources(status, from_statuses))
-        pairs = _pairs(update)
+    def finish(self, job_id: str, outcome: JobOutcome, *, fence: Fence | None = None) -> bool:
+        allowed = sorted(s.value for s in outcome.sources)
+        pairs = _pairs(outcome.update)
         return bool(
             self._finish(
                 keys=[*self._all_keys(job_id), self.queued_key],
                 args=[
                     *self._fence_args(fence),
-                    status.value,
+                    outcome.status.value,
                     repr(time.time()),
                     self.job_ttl_s,
                     len(allowed),

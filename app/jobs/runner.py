@@ -46,7 +46,7 @@ from app.contract.spec import Limits, Spec, estimate_cost, parse_spec
 from app.jobs import artifacts
 from app.jobs.errors import StoreUnavailableError
 from app.jobs.model import Job, JobStatus
-from app.jobs.ports import BUSY, Fence, JobStore, JobUpdate
+from app.jobs.ports import BUSY, Fence, JobOutcome, JobStore, JobUpdate, ProgressUpdate
 
 __all__ = ["JobRunner", "LeaseKeeper", "SupersededError", "describe_error"]
 
@@ -408,7 +408,7 @@ class JobRunner:
             update = JobUpdate(parts=first + len(parts), stage=stage)
             self._write(lambda: self.store.update(job_id, update, fence=fence))
             with contextlib.suppress(StoreUnavailableError):
-                self.store.report_progress(job_id, 0.9 * len(docs) / budget, stage, None, 1)
+                self.store.report_progress(job_id, ProgressUpdate(0.9 * len(docs) / budget, stage))
             dispatch_design(job_id, generation, [p.index for p in parts])
             self._release(job_id, fence)
             return f"dispatched design generation {generation + 1}"
@@ -435,7 +435,7 @@ class JobRunner:
                 return
             with contextlib.suppress(StoreUnavailableError):
                 self.store.report_progress(
-                    job_id, 0.9 + 0.07 * fraction, f"best design: {stage}", None, 1
+                    job_id, ProgressUpdate(0.9 + 0.07 * fraction, f"best design: {stage}")
                 )
 
         return progress
@@ -443,7 +443,7 @@ class JobRunner:
     def fail(self, job_id: str, message: str) -> None:
         """Fail a job from outside the task (e.g. the hard time limit killed its process)."""
         try:
-            self.store.finish(job_id, JobStatus.FAILED, _failure(message))
+            self.store.finish(job_id, _failure(message))
         except StoreUnavailableError:
             log.exception("could not mark job %s failed", job_id)
 
@@ -475,8 +475,8 @@ class JobRunner:
                 f"gave up after {self.max_attempts} attempts: the worker process running this "
                 "job was lost every time (killed, out of memory or shut down)"
             )
-            failure = JobUpdate(error=message, stage="failed", attempts=self.max_attempts)
-            self._retry(lambda: self.store.finish(job_id, JobStatus.FAILED, failure))
+            failure = _failure(message, attempts=self.max_attempts)
+            self._retry(lambda: self.store.finish(job_id, failure))
             return None, None, None, "failed: too many attempts"
         text = self._retry(lambda: self.store.spec_json(job_id))
         if text is None:
@@ -517,17 +517,14 @@ class JobRunner:
         except Exception as exc:  # the result stands; the API draws them on demand later
             log.exception("figures or report of job %s failed", job_id)
             warnings.append(f"the figures or the report could not be drawn: {describe_error(exc)}")
-        done = self._retry(
-            lambda: self.store.finish(
-                job_id,
-                JobStatus.SUCCEEDED,
-                JobUpdate(
-                    progress=1.0, stage="done", evaluations=result.evaluations, warnings=warnings
-                ),
-                from_statuses=frozenset({JobStatus.RUNNING}),
-                fence=fence,
-            )
+        success = JobOutcome(
+            JobStatus.SUCCEEDED,
+            JobUpdate(
+                progress=1.0, stage="done", evaluations=result.evaluations, warnings=warnings
+            ),
+            from_statuses=frozenset({JobStatus.RUNNING}),
         )
+        done = self._retry(lambda: self.store.finish(job_id, success, fence=fence))
         if done:
             self._release(job_id, fence)
         return "succeeded" if done else "finished after it was cancelled, deleted or taken over"
@@ -543,9 +540,7 @@ class JobRunner:
         message = describe_error(exc, self.soft_time_limit_s)
         log.warning("job %s failed: %s", job_id, message, exc_info=exc)
         fence = keeper.fence if keeper is not None else None
-        self._retry(
-            lambda: self.store.finish(job_id, JobStatus.FAILED, _failure(message), fence=fence)
-        )
+        self._retry(lambda: self.store.finish(job_id, _failure(message), fence=fence))
         return f"failed: {message}"
 
     def _release(self, job_id: str, fence: Fence) -> None:
@@ -579,9 +574,8 @@ class JobRunner:
             text = f"{prefix}: {stage}" if prefix else stage
             # The analysis itself is the first 95 %; merging and the figures follow.
             with contextlib.suppress(StoreUnavailableError):  # best effort; the work goes on
-                self.store.report_progress(
-                    job_id, 0.95 * fraction, text, part, n_parts, fence=fence
-                )
+                update = ProgressUpdate(0.95 * fraction, text, part, n_parts)
+                self.store.report_progress(job_id, update, fence=fence)
 
         return progress
 
@@ -616,8 +610,9 @@ class JobRunner:
                 delay = min(delay * 2, 5.0)
 
 
-def _failure(message: str) -> JobUpdate:
-    return JobUpdate(error=message, stage="failed")
+def _failure(message: str, attempts: int | None = None) -> JobOutcome:
+    """A job failed with ``message`` (and, if given, its ``attempts`` set)."""
+    return JobOutcome(JobStatus.FAILED, JobUpdate(error=message, stage="failed", attempts=attempts))
 
 
 def _is_cancelled(exc: BaseException) -> bool:

@@ -37,7 +37,7 @@ from app.jobs.errors import (
     StoreUnavailableError,
 )
 from app.jobs.model import ACTIVE, Job, JobStatus, new_job_id, valid_job_id
-from app.jobs.ports import JobStore, JobUpdate, TaskQueue
+from app.jobs.ports import JobStore, JobUpdate, Submission, TaskQueue
 
 __all__ = ["Checked", "JobService", "Readiness", "spec_fingerprint"]
 
@@ -145,12 +145,8 @@ class JobService:
             stage=SUBMITTING,
         )
         try:
-            job_id, created = self.store.create(
-                job,
-                json.dumps(spec.model_dump(mode="json")),
-                idempotency_key,
-                max_queued=self.max_queued,
-            )
+            new = Submission(job, json.dumps(spec.model_dump(mode="json")), idempotency_key)
+            job_id, created = self.store.create(new, max_queued=self.max_queued)
         except QueueFullError as exc:
             raise QueueFullError(exc.queued, self.queue_full_retry_after_s) from None
         if not created:

@@ -18,7 +18,7 @@ import pytest
 from app.analysis import run_analysis
 from app.contract.spec import parse_spec
 from app.jobs.model import Job, JobStatus
-from app.jobs.ports import BUSY, Fence, JobUpdate
+from app.jobs.ports import BUSY, Fence, JobOutcome, JobUpdate, ProgressUpdate, Submission
 from app.jobs.redis_store import RedisJobStore, make_redis
 
 from .support import (
@@ -144,7 +144,7 @@ def test_the_redis_store_refuses_a_stale_fence(redis_server: RedisServer) -> Non
     store = RedisJobStore(make_redis(redis_server.url), prefix="fence-test")
     job = Job(id="e" * 32, name="f", status=JobStatus.QUEUED, created_at=1.0, spec_sha256="-")
     store.delete(job.id)
-    store.create(job, json.dumps(small_spec()))
+    store.create(Submission(job, json.dumps(small_spec())))
     assert store.queued_count() >= 1
     assert store.begin_attempt(job.id, "job", "a", lease_s=0.5) == 1
     assert store.queued_count() == 0
@@ -158,12 +158,12 @@ def test_the_redis_store_refuses_a_stale_fence(redis_server: RedisServer) -> Non
     assert store.reap_expired(grace_s=5.0) == []  # claimed once
     for refused in (
         store.renew_lease(job.id, old, 5.0),
-        store.report_progress(job.id, 0.5, "late", None, 1, fence=old),
+        store.report_progress(job.id, ProgressUpdate(0.5, "late"), fence=old),
         store.update(job.id, JobUpdate(stage="late"), fence=old),
         store.put_artifact(job.id, "result", '{"stale": true}', fence=old),
         store.put_figures(job.id, {"f": "{}"}, fence=old),
         store.put_part_result(job.id, 0, "{}", fence=old),
-        store.finish(job.id, JobStatus.SUCCEEDED, fence=old),
+        store.finish(job.id, JobOutcome(JobStatus.SUCCEEDED), fence=old),
     ):
         assert refused is False
     assert store.begin_attempt(job.id, "job", "b", lease_s=5.0) == 2
@@ -171,8 +171,8 @@ def test_the_redis_store_refuses_a_stale_fence(redis_server: RedisServer) -> Non
     assert store.put_artifact(job.id, "result", '{"n": 2}', fence=new)
     assert store.put_artifact(job.id, "result", '{"n": 3}', fence=new)  # ignored: stored once
     assert store.get_artifact(job.id, "result") == '{"n": 2}'
-    assert not store.finish(job.id, JobStatus.SUCCEEDED, fence=old)
-    assert store.finish(job.id, JobStatus.SUCCEEDED, fence=new)
+    assert not store.finish(job.id, JobOutcome(JobStatus.SUCCEEDED), fence=old)
+    assert store.finish(job.id, JobOutcome(JobStatus.SUCCEEDED), fence=new)
     got = store.get(job.id)
     assert got is not None and got.status == JobStatus.SUCCEEDED and got.attempts == 2
     assert store.client.hget(store.key(job.id), "result_writes") == "1"
