@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import logging
 import threading
+from dataclasses import KW_ONLY, dataclass, field
 
 from app.jobs.errors import StoreUnavailableError
 from app.jobs.ports import JobStore, Reaped, TaskQueue
@@ -30,27 +31,20 @@ __all__ = ["Reaper"]
 log = logging.getLogger(__name__)
 
 
+@dataclass(eq=False)
 class Reaper:
     """Requeues expired slots every ``interval_s`` seconds (:meth:`start`), or once
     (:meth:`reap_once`)."""
 
-    def __init__(
-        self,
-        store: JobStore,
-        queue: TaskQueue,
-        *,
-        lease_s: float,
-        interval_s: float,
-        grace_s: float = 3600.0,
-    ) -> None:
-        self.store = store
-        self.queue = queue
-        self.lease_s = lease_s
-        self.interval_s = interval_s
-        self.grace_s = grace_s
-        self._unsent: list[Reaped] = []
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+    store: JobStore
+    queue: TaskQueue
+    _: KW_ONLY
+    lease_s: float
+    interval_s: float
+    grace_s: float = 3600.0
+    _unsent: list[Reaped] = field(default_factory=list, init=False, repr=False)
+    _stop: threading.Event = field(default_factory=threading.Event, init=False, repr=False)
+    _thread: threading.Thread | None = field(default=None, init=False, repr=False)
 
     def reap_once(self) -> list[Reaped]:
         """Claim the expired leases and requeue their slots; what was requeued.

@@ -37,6 +37,7 @@ import hashlib
 import json
 import time
 from collections.abc import Callable, Mapping
+from dataclasses import KW_ONLY, dataclass
 from typing import Any, ParamSpec, TypeVar
 
 import redis
@@ -342,23 +343,21 @@ def make_redis(url: str, *, socket_timeout: float = 2.0, connect_timeout: float 
     )
 
 
+@dataclass(eq=False, repr=False)  # no repr: the client's could name its credentials
 class RedisJobStore:
-    """:class:`app.jobs.ports.JobStore` on Redis."""
+    """:class:`app.jobs.ports.JobStore` on Redis: ``client`` (see :func:`make_redis`), the keys'
+    ``prefix``, and how long a finished job, an Idempotency-Key and a part's result are kept
+    (seconds)."""
 
-    def __init__(
-        self,
-        client: Any,
-        *,
-        prefix: str = "fuzzyride",
-        job_ttl_s: int = 30 * 24 * 3600,
-        idempotency_ttl_s: int = 24 * 3600,
-        part_ttl_s: int = 7 * 24 * 3600,
-    ) -> None:
-        self.client = client
-        self.prefix = prefix
-        self.job_ttl_s = job_ttl_s
-        self.idempotency_ttl_s = idempotency_ttl_s
-        self.part_ttl_s = part_ttl_s
+    client: Any
+    _: KW_ONLY
+    prefix: str = "fuzzyride"
+    job_ttl_s: int = 30 * 24 * 3600
+    idempotency_ttl_s: int = 24 * 3600
+    part_ttl_s: int = 7 * 24 * 3600
+
+    def __post_init__(self) -> None:
+        client = self.client
         self._create = client.register_script(_PRELUDE + _CREATE)
         self._begin = client.register_script(_PRELUDE + _BEGIN)
         self._progress = client.register_script(_PRELUDE + _PROGRESS)

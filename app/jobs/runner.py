@@ -38,6 +38,7 @@ import signal
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import KW_ONLY, dataclass, field
 from types import TracebackType
 from typing import Any, TypeVar
 
@@ -102,20 +103,20 @@ class _Throttle:
         return False
 
 
+@dataclass(eq=False)
 class LeaseKeeper:
     """Renews a slot's lease from a daemon thread every ``lease_s / 3`` seconds while the work
     runs (as a context manager). :attr:`lost` turns true when the store says the attempt no
     longer holds the slot; while the store is unreachable it retries every second."""
 
-    def __init__(self, store: JobStore, job_id: str, fence: Fence, lease_s: float | None) -> None:
-        self.store = store
-        self.job_id = job_id
-        self.fence = fence
-        self.lease_s = lease_s
-        self.lost = False
-        self.renewals = 0
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+    store: JobStore
+    job_id: str
+    fence: Fence
+    lease_s: float | None
+    lost: bool = field(default=False, init=False)
+    renewals: int = field(default=0, init=False)
+    _stop: threading.Event = field(default_factory=threading.Event, init=False, repr=False)
+    _thread: threading.Thread | None = field(default=None, init=False, repr=False)
 
     def _run(self) -> None:
         assert self.lease_s
@@ -156,6 +157,7 @@ class LeaseKeeper:
             self._thread.join(timeout=5)
 
 
+@dataclass(eq=False)
 class JobRunner:
     """Runs jobs from the store; one instance per worker process.
 
@@ -166,28 +168,16 @@ class JobRunner:
     never set in production).
     """
 
-    def __init__(
-        self,
-        store: JobStore,
-        *,
-        max_attempts: int = 3,
-        split_min_evaluations: int = 200_000,
-        progress_interval_s: float = 0.25,
-        cancel_check_interval_s: float = 0.2,
-        soft_time_limit_s: float | None = None,
-        store_retry_s: float = 120.0,
-        lease_s: float | None = None,
-        debug_fault: str | None = None,
-    ) -> None:
-        self.store = store
-        self.max_attempts = max_attempts
-        self.split_min_evaluations = split_min_evaluations
-        self.progress_interval_s = progress_interval_s
-        self.cancel_check_interval_s = cancel_check_interval_s
-        self.soft_time_limit_s = soft_time_limit_s
-        self.store_retry_s = store_retry_s
-        self.lease_s = lease_s
-        self.debug_fault = debug_fault
+    store: JobStore
+    _: KW_ONLY
+    max_attempts: int = 3
+    split_min_evaluations: int = 200_000
+    progress_interval_s: float = 0.25
+    cancel_check_interval_s: float = 0.2
+    soft_time_limit_s: float | None = None
+    store_retry_s: float = 120.0
+    lease_s: float | None = None
+    debug_fault: str | None = None
 
     # ----------------------------------------------------------------- entry points
 

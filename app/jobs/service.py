@@ -11,7 +11,7 @@ import hashlib
 import json
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass, field
 from typing import Any
 
 from pydantic import ValidationError
@@ -78,27 +78,19 @@ def spec_fingerprint(spec: Spec) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
+@dataclass(eq=False)
 class JobService:
     """Submit, look up, cancel and delete analyses; read their results."""
 
-    def __init__(
-        self,
-        store: JobStore,
-        queue: TaskQueue,
-        *,
-        limits: Limits,
-        max_attempts: int = 3,
-        max_queued: int | None = None,
-        queue_full_retry_after_s: int = 30,
-    ) -> None:
-        self.store = store
-        self.queue = queue
-        self.limits = limits
-        self.max_attempts = max_attempts
-        self.max_queued = max_queued
-        self.queue_full_retry_after_s = queue_full_retry_after_s
-        self.reaper: Any = None
-        """The reaper running beside the service, if any (see ``bootstrap.build_service``)."""
+    store: JobStore
+    queue: TaskQueue
+    _: KW_ONLY
+    limits: Limits
+    max_attempts: int = 3
+    max_queued: int | None = None
+    queue_full_retry_after_s: int = 30
+    reaper: Any = field(default=None, init=False, repr=False)
+    """The reaper running beside the service, if any (see ``bootstrap.build_service``)."""
 
     # ----------------------------------------------------------------- validation
 
