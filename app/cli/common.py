@@ -4,9 +4,11 @@ warnings on stderr and the output folder."""
 
 from __future__ import annotations
 
+import argparse
+import functools
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +24,7 @@ __all__ = [
     "echo_overrides",
     "json_error_text",
     "load_spec",
+    "one_line_errors",
     "output_folder",
     "parse_overrides",
     "print_warnings",
@@ -35,6 +38,29 @@ EXIT_USAGE = 2
 
 class UsageError(Exception):
     """Bad input from the user: reported in one line, exit code 2."""
+
+
+Command = Callable[[argparse.Namespace], int]
+"""A subcommand's handler: the parsed arguments in, the exit code out."""
+
+
+def one_line_errors(*errors: type[Exception]) -> Callable[[Command], Command]:
+    """A decorator of a command: an exception of one of ``errors`` that escapes it is printed
+    as one line ``fuzzyride: error: MESSAGE`` on stderr and the command returns
+    :data:`EXIT_USAGE` (2); any other exception passes through."""
+
+    def decorate(func: Command) -> Command:
+        @functools.wraps(func)
+        def run(args: argparse.Namespace) -> int:
+            try:
+                return func(args)
+            except errors as exc:
+                print(f"fuzzyride: error: {exc}", file=sys.stderr)
+                return EXIT_USAGE
+
+        return run
+
+    return decorate
 
 
 def read_spec_document(source: str) -> tuple[Any, Path]:

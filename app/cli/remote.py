@@ -15,10 +15,8 @@ failed or cancelled exits 1.
 from __future__ import annotations
 
 import argparse
-import functools
 import os
 import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -229,26 +227,12 @@ def cmd_cancel(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------- parser
 
 
-def _one_line_errors(func: Callable[[argparse.Namespace], int]) -> Callable[..., int]:
-    """Report a :class:`app.cli.UsageError` here as one line, exit 2. (``python -m app.cli``
-    runs the CLI as ``__main__``, whose ``main`` would not recognise the ``app.cli`` module's
-    exception class as its own.)"""
-
-    @functools.wraps(func)
-    def run(args: argparse.Namespace) -> int:
-        from app.cli.common import UsageError
-
-        try:
-            return func(args)
-        except UsageError as exc:
-            print(f"fuzzyride: error: {exc}", file=sys.stderr)
-            return 2
-
-    return run
-
-
 def register(sub: Any) -> None:
-    """Add ``submit``, ``jobs``, ``fetch`` and ``cancel`` to the ``fuzzyride`` subcommands."""
+    """Add ``submit``, ``jobs``, ``fetch`` and ``cancel`` to the ``fuzzyride`` subcommands; each
+    reports a :class:`app.cli.UsageError` itself, as one line with exit code 2."""
+    from app.cli.common import UsageError, one_line_errors
+
+    one_line = one_line_errors(UsageError)
 
     def server_args(p: argparse.ArgumentParser) -> None:
         p.add_argument(
@@ -277,12 +261,12 @@ def register(sub: Any) -> None:
         help="with --wait: write result.json and report.html there (as `run` does)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_one_line_errors(cmd_submit))
+    p.set_defaults(func=one_line(cmd_submit))
 
     p = sub.add_parser("jobs", help="list the analyses of a fuzzyride service, newest first")
     server_args(p)
     p.add_argument("--limit", type=int, default=20, metavar="N", help="how many (1 to 100)")
-    p.set_defaults(func=_one_line_errors(cmd_jobs))
+    p.set_defaults(func=one_line(cmd_jobs))
 
     p = sub.add_parser("fetch", help="write an analysis' result.json and report.html")
     p.add_argument("id", metavar="ID", help="the analysis id (see fuzzyride jobs)")
@@ -290,9 +274,9 @@ def register(sub: Any) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--wait", action="store_true", help="wait if it is still queued or running")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_one_line_errors(cmd_fetch))
+    p.set_defaults(func=one_line(cmd_fetch))
 
     p = sub.add_parser("cancel", help="cancel an analysis on a fuzzyride service")
     p.add_argument("id", metavar="ID")
     server_args(p)
-    p.set_defaults(func=_one_line_errors(cmd_cancel))
+    p.set_defaults(func=one_line(cmd_cancel))

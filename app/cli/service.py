@@ -39,6 +39,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from app.cli.common import one_line_errors
 from app.engine.threads import thread_env
 from app.priority import NICE_ENV, lower_priority, priority_target
 from app.settings import Settings, get_settings
@@ -48,6 +49,7 @@ __all__ = [
     "embedded_password",
     "redis_server_binary",
     "register",
+    "stop_process",
     "worker_argv",
     "worker_env",
 ]
@@ -339,34 +341,34 @@ def start_embedded_redis(data_dir: Path) -> tuple[subprocess.Popen[bytes], str]:
     try:
         _wait_redis(url, proc, 30.0)
     except ServiceError:
-        _stop(proc, 5.0)
+        stop_process(proc, 5.0)
         raise
     return proc, url
 
 
-def _stop(proc: subprocess.Popen[bytes] | None, grace: float) -> None:
-    """SIGTERM, wait ``grace`` seconds, then SIGKILL."""
+def stop_process(
+    proc: subprocess.Popen[bytes] | None, grace_s: float, *, group: bool = False
+) -> None:
+    """Stop a child process (``None`` or one that has exited: nothing to do): SIGTERM, wait
+    ``grace_s`` seconds, then SIGKILL and reap it. With ``group``, the SIGKILL goes to its whole
+    process group (a child started in a session of its own, with every process it started)."""
     if proc is None or proc.poll() is not None:
         return
     with contextlib.suppress(ProcessLookupError):
         proc.send_signal(signal.SIGTERM)
     try:
-        proc.wait(timeout=grace)
+        proc.wait(timeout=grace_s)
     except subprocess.TimeoutExpired:
         with contextlib.suppress(ProcessLookupError):
-            proc.kill()
+            if group:
+                os.killpg(proc.pid, signal.SIGKILL)
+            else:
+                proc.kill()
         proc.wait(timeout=5.0)
 
 
+@one_line_errors(ServiceError)
 def cmd_serve(args: argparse.Namespace) -> int:
-    try:
-        return _serve(args)
-    except ServiceError as exc:
-        print(f"fuzzyride: error: {exc}", file=sys.stderr)
-        return 2
-
-
-def _serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from app.api import create_app
@@ -433,10 +435,10 @@ def _serve(args: argparse.Namespace) -> int:
     finally:
         if worker_proc is not None:
             print("fuzzyride: stopping the worker", flush=True)
-            _stop(worker_proc, settings.worker_soft_shutdown_s + 15.0)
+            stop_process(worker_proc, settings.worker_soft_shutdown_s + 15.0)
         if redis_proc is not None:
             print("fuzzyride: stopping redis-server", flush=True)
-            _stop(redis_proc, 30.0)
+            stop_process(redis_proc, 30.0)
             with contextlib.suppress(OSError):
                 url_file.unlink()
         print("fuzzyride: stopped", flush=True)

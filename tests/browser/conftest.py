@@ -17,7 +17,6 @@ import contextlib
 import os
 import re
 import shutil
-import signal
 import subprocess
 import sys
 import uuid
@@ -30,6 +29,7 @@ from urllib.parse import urlsplit
 import httpx
 import pytest
 
+from app.cli.service import stop_process
 from tests.integration.support import free_port, wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -69,19 +69,6 @@ def _tail(path: Path, n: int = 60) -> str:
         return "\n".join(path.read_text(errors="replace").splitlines()[-n:])
     except OSError:
         return ""
-
-
-def _stop(proc: subprocess.Popen[bytes], grace: float) -> None:
-    if proc.poll() is not None:
-        return
-    with contextlib.suppress(ProcessLookupError):
-        proc.send_signal(signal.SIGTERM)
-    try:
-        proc.wait(timeout=grace)
-    except subprocess.TimeoutExpired:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=10)
 
 
 @dataclass
@@ -194,9 +181,8 @@ def running_service(folder: Path, **extra_env: str) -> Iterator[LiveService]:
         yield LiveService(url=url, log=log, http=http)
         http.close()
     finally:
-        if serve_proc is not None:
-            _stop(serve_proc, 40.0)
-        _stop(redis_proc, 15.0)
+        stop_process(serve_proc, 40.0, group=True)
+        stop_process(redis_proc, 15.0, group=True)
 
 
 @pytest.fixture(scope="session")
