@@ -11,7 +11,7 @@ import hashlib
 import json
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass, field
 from typing import Any
 
 from pydantic import ValidationError
@@ -37,7 +37,7 @@ from app.jobs.errors import (
     StoreUnavailableError,
 )
 from app.jobs.model import ACTIVE, Job, JobStatus, new_job_id, valid_job_id
-from app.jobs.ports import JobStore, JobUpdate, TaskQueue
+from app.jobs.ports import JobStore, JobUpdate, Submission, TaskQueue
 
 __all__ = ["Checked", "JobService", "Readiness", "spec_fingerprint"]
 
@@ -78,27 +78,19 @@ def spec_fingerprint(spec: Spec) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
+@dataclass(eq=False)
 class JobService:
     """Submit, look up, cancel and delete analyses; read their results."""
 
-    def __init__(
-        self,
-        store: JobStore,
-        queue: TaskQueue,
-        *,
-        limits: Limits,
-        max_attempts: int = 3,
-        max_queued: int | None = None,
-        queue_full_retry_after_s: int = 30,
-    ) -> None:
-        self.store = store
-        self.queue = queue
-        self.limits = limits
-        self.max_attempts = max_attempts
-        self.max_queued = max_queued
-        self.queue_full_retry_after_s = queue_full_retry_after_s
-        self.reaper: Any = None
-        """The reaper running beside the service, if any (see ``bootstrap.build_service``)."""
+    store: JobStore
+    queue: TaskQueue
+    _: KW_ONLY
+    limits: Limits
+    max_attempts: int = 3
+    max_queued: int | None = None
+    queue_full_retry_after_s: int = 30
+    reaper: Any = field(default=None, init=False, repr=False)
+    """The reaper running beside the service, if any (see ``bootstrap.build_service``)."""
 
     # ----------------------------------------------------------------- validation
 
@@ -145,12 +137,8 @@ class JobService:
             stage=SUBMITTING,
         )
         try:
-            job_id, created = self.store.create(
-                job,
-                json.dumps(spec.model_dump(mode="json")),
-                idempotency_key,
-                max_queued=self.max_queued,
-            )
+            new = Submission(job, json.dumps(spec.model_dump(mode="json")), idempotency_key)
+            job_id, created = self.store.create(new, max_queued=self.max_queued)
         except QueueFullError as exc:
             raise QueueFullError(exc.queued, self.queue_full_retry_after_s) from None
         if not created:
