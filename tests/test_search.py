@@ -15,7 +15,9 @@ from numpy.typing import NDArray
 
 from app.engine.search import (
     PolishSearch,
+    SpiralProblem,
     SpiralSearch,
+    SpiralSettings,
     box_vertices,
     hybrid,
     monte_carlo,
@@ -205,17 +207,11 @@ def test_soa_without_dispersion_is_the_classic_spiral() -> None:
     lo, hi = np.array([-1.0, -1.0, -1.0]), np.array([1.0, 1.0, 1.0])
     starts = [np.array([0.5, -0.2, 0.9]), np.array([-0.7, 0.4, 0.1]), np.array([0.95, 0.9, -0.8])]
     f = lambda X: np.sum((X - np.array([0.2, 0.1, -0.3])) ** 2, axis=1)  # noqa: E731
+    settings = SpiralSettings(
+        points=4, contraction=0.9, angle=0.6, dispersion=0.0, max_iterations=5, tolerance=0.0
+    )
     s = SpiralSearch(
-        lo,
-        hi,
-        rng=np.random.default_rng(0),
-        points=4,
-        contraction=0.9,
-        angle=0.6,
-        dispersion=0.0,
-        max_iterations=5,
-        tolerance=0.0,
-        starts=starts,
+        SpiralProblem(lo, hi, np.random.default_rng(0), settings=settings, starts=starts)
     )
     R = _givens(3, 1, 2, 0.6) @ _givens(3, 0, 2, 0.6) @ _givens(3, 0, 1, 0.6)
     U = np.vstack([*starts, np.zeros(3)])  # box [-1, 1]^3: u-space is x-space up to scale

@@ -63,7 +63,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from app.engine.search.spiral import SpiralSearch
+from app.engine.search.defaults import SpiralSettings
+from app.engine.search.spiral import SpiralProblem, SpiralSearch
 
 __all__ = [
     "CHEBYSHEV_WEIGHTS",
@@ -186,13 +187,14 @@ class OuterSearch:
             self._weights.append((1.0,) if k == 1 else (w, 1.0 - w))
             self._spirals.append(
                 SpiralSearch(
-                    self.lo,
-                    self.hi,
-                    rng=np.random.default_rng([settings.seed, i]),
-                    points=per,
-                    contraction=r,
-                    max_iterations=g - 1,
-                    tolerance=0.0,
+                    SpiralProblem(
+                        self.lo,
+                        self.hi,
+                        rng=np.random.default_rng([settings.seed, i]),
+                        settings=SpiralSettings(
+                            points=per, contraction=r, max_iterations=g - 1, tolerance=0.0
+                        ),
+                    )
                 )
             )
 

@@ -3,12 +3,18 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
-from app.engine.search import POLISH_METHODS, ROBUST, SOA_DEFAULTS, check_soa_options
+from app.engine.search import (
+    POLISH_METHODS,
+    ROBUST,
+    SOA_DEFAULTS,
+    SpiralSettings,
+    check_soa_options,
+)
 
 __all__ = ["DEFAULT_METHOD", "METHODS", "OPTION_DEFAULTS"]
 
@@ -61,6 +67,11 @@ class _Options:
 
     def as_dict(self) -> dict[str, Any]:
         return {k: getattr(self, k) for k in OPTION_DEFAULTS}
+
+    @property
+    def spiral(self) -> SpiralSettings:
+        """The spiral parameters of these options, as the spiral searches take them."""
+        return SpiralSettings(**{f.name: getattr(self, f.name) for f in fields(SpiralSettings)})
 
 
 def _is_int(v: object) -> bool:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +28,7 @@ from app.engine.search import (
     RobustSearch,
     RunningHull,
     Search,
+    SpiralProblem,
     SpiralSearch,
     uniform_rows,
 )
@@ -127,9 +128,9 @@ def _solve_monte_carlo(runner: _LevelRunner, level: _Level) -> _Main:
 def _solve_per_side(
     runner: _LevelRunner,
     level: _Level,
-    make: Callable[[str, str, dict[str, Any]], Search],
+    make: Callable[[str, str, SpiralProblem], Search],
 ) -> dict[tuple[str, str], Search]:
-    """One search per (output, side), made by ``make(output, side, soa_kwargs)`` from its own
+    """One search per (output, side), made by ``make(output, side, problem)`` from its own
     stream and warm-started from the next higher level's bound; all driven in lockstep."""
     o = runner.opts
     outputs = runner.outputs
@@ -146,18 +147,15 @@ def _solve_per_side(
             for extra in level.warm.get(name, {}).get(side, ()):
                 x = np.array([extra[k] for k in level.names], dtype=np.float64)[level.free]
                 starts.append(np.clip(x, level.lf, level.hf))
-            kw: dict[str, Any] = {
-                "maximize": side == "upper",
-                "rng": stream(o.seed, "search", name, side, alpha_key(level.alpha)),
-                "points": o.points,
-                "contraction": o.contraction,
-                "angle": o.angle,
-                "dispersion": o.dispersion,
-                "max_iterations": o.max_iterations,
-                "tolerance": o.tolerance,
-                "starts": starts,
-            }
-            s = make(name, side, kw)
+            problem = SpiralProblem(
+                level.lf,
+                level.hf,
+                rng=stream(o.seed, "search", name, side, alpha_key(level.alpha)),
+                maximize=side == "upper",
+                settings=o.spiral,
+                starts=starts,
+            )
+            s = make(name, side, problem)
             searches[(name, side)] = s
             jobs.append(_SideJob(s, name, side))
     runner.drive(jobs, level.full, level.tag)
@@ -172,9 +170,7 @@ def _solve_soa(runner: _LevelRunner, level: _Level) -> _Main:
         # population contains anyway) discovers them. Its value is not used.
         centre = 0.5 * (level.lf + level.hf)[None, :]
         runner.evaluate(level.full(centre), f"{level.tag}: probe for the output names")
-    searches = _solve_per_side(
-        runner, level, lambda name, side, kw: SpiralSearch(level.lf, level.hf, **kw)
-    )
+    searches = _solve_per_side(runner, level, lambda name, side, problem: SpiralSearch(problem))
     return _Main(searches=searches)
 
 
@@ -185,12 +181,10 @@ def _solve_hybrid(runner: _LevelRunner, level: _Level) -> _Main:
     assert V is not None and values is not None
     o = runner.opts
 
-    def make(name: str, side: str, kw: dict[str, Any]) -> Search:
+    def make(name: str, side: str, problem: SpiralProblem) -> Search:
         fv = values[name][0 if side == "lower" else 1]
         return HybridSearch(
-            level.lf,
-            level.hf,
-            **kw,
+            problem,
             polish_evaluations=o.polish_evaluations,
             polish_method=o.polish_method,
             vertices=(V, fv),
@@ -209,14 +203,12 @@ def _solve_robust(runner: _LevelRunner, level: _Level) -> _Main:
         centre = 0.5 * (level.lf + level.hf)[None, :]
         runner.evaluate(level.full(centre), f"{level.tag}: probe for the output names")
 
-    def make(name: str, side: str, kw: dict[str, Any]) -> Search:
+    def make(name: str, side: str, problem: SpiralProblem) -> Search:
         vert = None
         if V is not None and values is not None:
             vert = (V, values[name][0 if side == "lower" else 1])
         return RobustSearch(
-            level.lf,
-            level.hf,
-            **kw,
+            problem,
             polish_evaluations=o.polish_evaluations,
             patience=o.patience,
             confirmations=o.confirmations,

@@ -36,6 +36,8 @@ from app.engine.search.defaults import (
     SOA_DEFAULTS,
     RobustSettings,
     SoaSettings,
+    SpiralKeywords,
+    SpiralSettings,
     check_soa_options,
     default_polish_evaluations,
 )
@@ -53,7 +55,7 @@ from app.engine.search.hybrid_search import HybridSearch
 from app.engine.search.polish import PolishSearch
 from app.engine.search.protocol import History, Search
 from app.engine.search.robust import RobustSearch
-from app.engine.search.spiral import SpiralSearch, rotate_rows, rotation_matrix
+from app.engine.search.spiral import SpiralProblem, SpiralSearch, rotate_rows, rotation_matrix
 
 __all__ = [
     "MAX_VERTEX_DIMENSIONS",
@@ -74,7 +76,10 @@ __all__ = [
     "Search",
     "SearchResult",
     "SoaSettings",
+    "SpiralKeywords",
+    "SpiralProblem",
     "SpiralSearch",
+    "SpiralSettings",
     "box_vertices",
     "check_soa_options",
     "default_polish_evaluations",

@@ -3,13 +3,16 @@
 :data:`SOA` holds the SOA defaults (the paper's Table 1: 30 points, r = 0.99, θ = π/2, random
 dispersion 10; the tolerance and seed are this library's); every signature, the options of
 :func:`app.engine.propagate.propagate` and the spec's optimizer model take their defaults from it.
+The spiral searches (:class:`~app.engine.search.SpiralSearch` and the searches built on it) take
+their six spiral parameters as one validated :class:`SpiralSettings`; the one-shot functions take
+them as the keywords :class:`SpiralKeywords`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -21,14 +24,18 @@ __all__ = [
     "SOA_DEFAULTS",
     "RobustSettings",
     "SoaSettings",
+    "SpiralKeywords",
+    "SpiralSettings",
     "check_soa_options",
     "default_polish_evaluations",
 ]
 
 
 @dataclass(frozen=True)
-class SoaSettings:
-    """SOA settings; the field defaults are the library's defaults (see :class:`SpiralSearch`)."""
+class SpiralSettings:
+    """The six parameters of one spiral search (their meaning: :class:`SpiralSearch`); the field
+    defaults are the library's defaults. Validated on construction (:func:`check_soa_options`):
+    an instance always holds a valid setting, so the searches take it as it is."""
 
     points: int = 30
     contraction: float = 0.99
@@ -36,7 +43,36 @@ class SoaSettings:
     dispersion: float = 10.0
     max_iterations: int = 300
     tolerance: float = 1e-6
+
+    def __post_init__(self) -> None:
+        check_soa_options(
+            self.points,
+            self.contraction,
+            self.angle,
+            self.dispersion,
+            self.max_iterations,
+            self.tolerance,
+        )
+
+
+@dataclass(frozen=True)
+class SoaSettings(SpiralSettings):
+    """SOA settings: the spiral's parameters and the seed of the search streams; the field
+    defaults are the library's defaults (see :class:`SpiralSearch`)."""
+
     seed: int = 7
+
+
+class SpiralKeywords(TypedDict, total=False):
+    """The fields of :class:`SpiralSettings` as optional keyword arguments (``**spiral:
+    Unpack[SpiralKeywords]`` in the one-shot functions); a missing one takes its default."""
+
+    points: int
+    contraction: float
+    angle: float
+    dispersion: float
+    max_iterations: int
+    tolerance: float
 
 
 @dataclass(frozen=True)
@@ -53,15 +89,6 @@ class RobustSettings:
     oversample: int = 4
     polish_per_dimension: int = 100
 
-
-ROBUST = RobustSettings()
-"""The default robust-search settings."""
-
-SOA = SoaSettings()
-"""The default SOA settings."""
-
-SOA_DEFAULTS: dict[str, Any] = asdict(SOA)
-"""Default SOA settings (Table 1 of the paper; tolerance and seed are this library's)."""
 
 POLISH_METHODS = ("Nelder-Mead", "Powell")
 """Local methods of :func:`scipy.optimize.minimize` usable for the hybrid's polish (bounded,
@@ -106,3 +133,13 @@ def _is_int(v: object) -> bool:
 
 def _is_real(v: object) -> bool:
     return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
+
+
+ROBUST = RobustSettings()
+"""The default robust-search settings."""
+
+SOA = SoaSettings()
+"""The default SOA settings."""
+
+SOA_DEFAULTS: dict[str, Any] = asdict(SOA)
+"""Default SOA settings (Table 1 of the paper; tolerance and seed are this library's)."""

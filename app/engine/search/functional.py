@@ -3,25 +3,29 @@
 ``fun(X (B, n)) -> (B,)``.
 
 Their ``bounds`` ``(n, 2)`` may contain degenerate dimensions (``lower == upper``); those are fixed
-and not searched.
+and not searched. The spiral parameters (``points``, ``contraction``, ``angle``, ``dispersion``,
+``max_iterations``, ``tolerance``: :class:`~app.engine.search.SpiralSettings`) are keywords of
+:func:`soa`, :func:`hybrid` and :func:`robust`; a missing one takes the library's default.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
+from typing import Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from app.engine.search.box import box_vertices, uniform_rows
-from app.engine.search.defaults import ROBUST, SOA, _is_int
+from app.engine.search.defaults import ROBUST, SOA, SpiralKeywords, SpiralSettings, _is_int
 from app.engine.search.fixed import FixedSearch
 from app.engine.search.hybrid_search import HybridSearch
 from app.engine.search.protocol import FloatArray, History, Objective, Search
 from app.engine.search.robust import RobustSearch
-from app.engine.search.spiral import SpiralSearch
+from app.engine.search.spiral import SpiralProblem, SpiralSearch
 
 __all__ = ["SearchResult", "hybrid", "monte_carlo", "robust", "soa", "vertex"]
 
@@ -111,42 +115,53 @@ def _rng(seed: int | np.random.Generator) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(int(seed)))
 
 
+def _search_box(
+    fun: Objective,
+    bounds: ArrayLike,
+    make: Callable[[FloatArray, FloatArray, NDArray[np.bool_]], Search],
+) -> SearchResult:
+    """Run ``make(lower, upper, free)`` (the search of the free dimensions' box) on ``fun``; a box
+    without free dimensions is one evaluation and ``make`` is not called."""
+    lo, hi, free = _split_bounds(bounds)
+    search = make(lo[free], hi[free], free) if free.any() else None
+    return _drive(fun, lo, hi, free, search)
+
+
+def _spiral_run(
+    fun: Objective,
+    bounds: ArrayLike,
+    search: Callable[..., Search],
+    maximize: bool,
+    seed: int | np.random.Generator,
+    x0: Sequence[ArrayLike],
+    spiral: SpiralKeywords,
+) -> SearchResult:
+    """Run ``search(SpiralProblem)`` (a spiral search class, its other options bound) in the free
+    dimensions, ``x0`` as its warm starts."""
+    settings = SpiralSettings(**spiral)
+
+    def make(lo: FloatArray, hi: FloatArray, free: NDArray[np.bool_]) -> Search:
+        starts = [np.asarray(s, dtype=np.float64)[free] for s in x0]
+        return search(SpiralProblem(lo, hi, _rng(seed), maximize, settings, starts))
+
+    return _search_box(fun, bounds, make)
+
+
 def soa(
     fun: Objective,
     bounds: ArrayLike,
     *,
     maximize: bool = False,
-    points: int = SOA.points,
-    contraction: float = SOA.contraction,
-    angle: float = SOA.angle,
-    dispersion: float = SOA.dispersion,
-    max_iterations: int = SOA.max_iterations,
-    tolerance: float = SOA.tolerance,
     seed: int | np.random.Generator = SOA.seed,
     x0: Sequence[ArrayLike] = (),
+    **spiral: Unpack[SpiralKeywords],
 ) -> SearchResult:
     """Minimize (maximize) ``fun(X (B, n)) -> (B,)`` over ``bounds`` ``(n, 2)`` with SOA.
 
     See :class:`SpiralSearch` for the algorithm and the parameters; ``x0`` are warm-start points
     ``(n,)``. Evaluations: ``points × generations``, at most ``points × (max_iterations + 1)``.
     """
-    lo, hi, free = _split_bounds(bounds)
-    search = None
-    if free.any():
-        search = SpiralSearch(
-            lo[free],
-            hi[free],
-            maximize=maximize,
-            rng=_rng(seed),
-            points=points,
-            contraction=contraction,
-            angle=angle,
-            dispersion=dispersion,
-            max_iterations=max_iterations,
-            tolerance=tolerance,
-            starts=[np.asarray(s, dtype=np.float64)[free] for s in x0],
-        )
-    return _drive(fun, lo, hi, free, search)
+    return _spiral_run(fun, bounds, SpiralSearch, maximize, seed, x0, spiral)
 
 
 def vertex(fun: Objective, bounds: ArrayLike, *, maximize: bool = False) -> SearchResult:
@@ -155,11 +170,11 @@ def vertex(fun: Objective, bounds: ArrayLike, *, maximize: bool = False) -> Sear
     Exact when ``fun`` is monotone in every variable over the box; otherwise only an inner
     estimate of the range.
     """
-    lo, hi, free = _split_bounds(bounds)
-    search = None
-    if free.any():
-        search = FixedSearch(box_vertices(lo[free], hi[free]), maximize=maximize, stage="vertex")
-    return _drive(fun, lo, hi, free, search)
+
+    def make(lo: FloatArray, hi: FloatArray, free: NDArray[np.bool_]) -> Search:
+        return FixedSearch(box_vertices(lo, hi), maximize=maximize, stage="vertex")
+
+    return _search_box(fun, bounds, make)
 
 
 def monte_carlo(
@@ -172,14 +187,14 @@ def monte_carlo(
     seed: int | np.random.Generator = 3,
 ) -> SearchResult:
     """The best of ``samples`` uniform random points in the box (an inner estimate)."""
-    lo, hi, free = _split_bounds(bounds)
     if not _is_int(samples) or samples < 1:
         raise ValueError(f"samples must be an integer >= 1, got {samples!r}")
-    search = None
-    if free.any():
-        rows = uniform_rows(_rng(seed), lo[free], hi[free], samples)
-        search = FixedSearch(rows, maximize=maximize, chunk=chunk, stage="monte_carlo")
-    return _drive(fun, lo, hi, free, search)
+
+    def make(lo: FloatArray, hi: FloatArray, free: NDArray[np.bool_]) -> Search:
+        rows = uniform_rows(_rng(seed), lo, hi, samples)
+        return FixedSearch(rows, maximize=maximize, chunk=chunk, stage="monte_carlo")
+
+    return _search_box(fun, bounds, make)
 
 
 def hybrid(
@@ -187,37 +202,17 @@ def hybrid(
     bounds: ArrayLike,
     *,
     maximize: bool = False,
-    points: int = SOA.points,
-    contraction: float = SOA.contraction,
-    angle: float = SOA.angle,
-    dispersion: float = SOA.dispersion,
-    max_iterations: int = SOA.max_iterations,
-    tolerance: float = SOA.tolerance,
     seed: int | np.random.Generator = SOA.seed,
     x0: Sequence[ArrayLike] = (),
     polish_evaluations: int | None = None,
     polish_method: str = "Nelder-Mead",
+    **spiral: Unpack[SpiralKeywords],
 ) -> SearchResult:
     """Vertices, SOA from the best vertex, then a bounded local polish (:class:`HybridSearch`)."""
-    lo, hi, free = _split_bounds(bounds)
-    search = None
-    if free.any():
-        search = HybridSearch(
-            lo[free],
-            hi[free],
-            maximize=maximize,
-            rng=_rng(seed),
-            points=points,
-            contraction=contraction,
-            angle=angle,
-            dispersion=dispersion,
-            max_iterations=max_iterations,
-            tolerance=tolerance,
-            starts=[np.asarray(s, dtype=np.float64)[free] for s in x0],
-            polish_evaluations=polish_evaluations,
-            polish_method=polish_method,
-        )
-    return _drive(fun, lo, hi, free, search)
+    search = partial(
+        HybridSearch, polish_evaluations=polish_evaluations, polish_method=polish_method
+    )
+    return _spiral_run(fun, bounds, search, maximize, seed, x0, spiral)
 
 
 def robust(
@@ -225,12 +220,6 @@ def robust(
     bounds: ArrayLike,
     *,
     maximize: bool = False,
-    points: int = SOA.points,
-    contraction: float = SOA.contraction,
-    angle: float = SOA.angle,
-    dispersion: float = SOA.dispersion,
-    max_iterations: int = SOA.max_iterations,
-    tolerance: float = SOA.tolerance,
     seed: int | np.random.Generator = SOA.seed,
     x0: Sequence[ArrayLike] = (),
     budget: int | None = None,
@@ -238,29 +227,17 @@ def robust(
     stall_tolerance: float = ROBUST.stall_tolerance,
     polish_evaluations: int | None = None,
     confirmations: int = ROBUST.confirmations,
+    **spiral: Unpack[SpiralKeywords],
 ) -> SearchResult:
     """Vertices, SOA runs with a stagnation rule and cold restarts, a polish after every run
     (:class:`RobustSearch`); at most ``budget`` (default ``points × (max_iterations + 1)``)
     evaluations."""
-    lo, hi, free = _split_bounds(bounds)
-    search = None
-    if free.any():
-        search = RobustSearch(
-            lo[free],
-            hi[free],
-            maximize=maximize,
-            rng=_rng(seed),
-            points=points,
-            contraction=contraction,
-            angle=angle,
-            dispersion=dispersion,
-            max_iterations=max_iterations,
-            tolerance=tolerance,
-            starts=[np.asarray(s, dtype=np.float64)[free] for s in x0],
-            budget=budget,
-            patience=patience,
-            stall_tolerance=stall_tolerance,
-            polish_evaluations=polish_evaluations,
-            confirmations=confirmations,
-        )
-    return _drive(fun, lo, hi, free, search)
+    search = partial(
+        RobustSearch,
+        budget=budget,
+        patience=patience,
+        stall_tolerance=stall_tolerance,
+        polish_evaluations=polish_evaluations,
+        confirmations=confirmations,
+    )
+    return _spiral_run(fun, bounds, search, maximize, seed, x0, spiral)

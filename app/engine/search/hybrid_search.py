@@ -2,25 +2,21 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any
+from dataclasses import replace
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from app.engine.search.box import _as_bounds, box_vertices
 from app.engine.search.defaults import (
     POLISH_METHODS,
-    SOA,
     _is_int,
-    check_soa_options,
     default_polish_evaluations,
 )
 from app.engine.search.fixed import FixedSearch
 from app.engine.search.hull import BestOf, Incumbent
 from app.engine.search.polish import PolishSearch
 from app.engine.search.protocol import FloatArray, History, Search
-from app.engine.search.spiral import SpiralSearch
+from app.engine.search.spiral import SpiralProblem, SpiralSearch
 
 __all__ = ["HybridSearch"]
 
@@ -35,42 +31,24 @@ class HybridSearch(BestOf):
     :class:`PolishSearch` (``polish_method``, Nelder-Mead by default) from the SOA's best point
     with at most ``polish_evaluations`` rows (default ``200·(d + 1)``). The corners settle
     monotone dependences exactly, the spiral finds the basin of an interior or mixed optimum, the
-    polish converges into it; the best of all stages is kept.
+    polish converges into it; the best of all stages is kept. ``problem`` is the spiral's
+    (:class:`SpiralSearch`; its ``starts`` go into the SOA's initial population).
     """
 
     def __init__(
         self,
-        lower: ArrayLike,
-        upper: ArrayLike,
+        problem: SpiralProblem,
         *,
-        maximize: bool = False,
-        rng: np.random.Generator,
-        points: int = SOA.points,
-        contraction: float = SOA.contraction,
-        angle: float = SOA.angle,
-        dispersion: float = SOA.dispersion,
-        max_iterations: int = SOA.max_iterations,
-        tolerance: float = SOA.tolerance,
-        starts: Sequence[ArrayLike] = (),
         polish_evaluations: int | None = None,
         polish_method: str = "Nelder-Mead",
         vertices: tuple[FloatArray, FloatArray] | None = None,
     ) -> None:
-        check_soa_options(points, contraction, angle, dispersion, max_iterations, tolerance)
-        lo, hi = _as_bounds(lower, upper)
+        lo, hi = _as_bounds(problem.lower, problem.upper)
         self.d = lo.size
         self._lo, self._hi = lo, hi
-        self.maximize = maximize
-        self._soa_kw: dict[str, Any] = {
-            "rng": rng,
-            "points": points,
-            "contraction": contraction,
-            "angle": angle,
-            "dispersion": dispersion,
-            "max_iterations": max_iterations,
-            "tolerance": tolerance,
-        }
-        self._starts = [np.asarray(s, dtype=np.float64) for s in starts]
+        self.maximize = maximize = problem.maximize
+        self._problem = problem
+        self._starts = [np.asarray(s, dtype=np.float64) for s in problem.starts]
         budget = (
             default_polish_evaluations(self.d) if polish_evaluations is None else polish_evaluations
         )
@@ -104,9 +82,7 @@ class HybridSearch(BestOf):
         starts = [*self._starts]
         if self._best.x is not None:
             starts.append(self._best.x)
-        self._soa = SpiralSearch(
-            self._lo, self._hi, maximize=self.maximize, starts=starts, **self._soa_kw
-        )
+        self._soa = SpiralSearch(replace(self._problem, starts=starts))
         self._stage = "soa"
 
     def _start_polish(self) -> None:

@@ -28,7 +28,7 @@ unless given; every stage is cut to what is left, so the search never evaluates 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -37,15 +37,13 @@ from app.engine.search.box import _as_bounds, box_vertices, uniform_rows
 from app.engine.search.defaults import (
     MAX_VERTEX_DIMENSIONS,
     ROBUST,
-    SOA,
     _is_int,
-    check_soa_options,
 )
 from app.engine.search.fixed import FixedSearch
 from app.engine.search.hull import BestOf, Incumbent, ValueSpread
 from app.engine.search.polish import PolishSearch
 from app.engine.search.protocol import FloatArray, History, PendingRows, Search
-from app.engine.search.spiral import SpiralSearch
+from app.engine.search.spiral import SpiralProblem, SpiralSearch
 
 __all__ = ["RobustSearch"]
 
@@ -55,11 +53,10 @@ class RobustSearch(BestOf, PendingRows):
 
     Parameters
     ----------
-    lower, upper, maximize, rng, points, contraction, angle, dispersion, tolerance :
-        as :class:`SpiralSearch` (each spiral run uses them).
-    max_iterations : the cap on the generations of one spiral run (and, with ``budget=None``,
-        the budget ``points × (max_iterations + 1)``).
-    starts : warm starts; placed in the first run's population only.
+    problem : as :class:`SpiralSearch` (each spiral run uses its settings); its
+        ``settings.max_iterations`` is the cap on the generations of one spiral run (and, with
+        ``budget=None``, the budget is ``points × (max_iterations + 1)``); its ``starts`` (warm
+        starts) are placed in the first run's population only.
     budget : the most rows this search evaluates (vertices included).
     patience, stall_tolerance : the spiral runs' stagnation rule (see :class:`SpiralSearch`).
     polish_evaluations : the rows of each polish (default ``100·(d + 1)``, cut to the budget).
@@ -73,18 +70,8 @@ class RobustSearch(BestOf, PendingRows):
 
     def __init__(
         self,
-        lower: ArrayLike,
-        upper: ArrayLike,
+        problem: SpiralProblem,
         *,
-        maximize: bool = False,
-        rng: np.random.Generator,
-        points: int = SOA.points,
-        contraction: float = SOA.contraction,
-        angle: float = SOA.angle,
-        dispersion: float = SOA.dispersion,
-        max_iterations: int = SOA.max_iterations,
-        tolerance: float = SOA.tolerance,
-        starts: Sequence[ArrayLike] = (),
         budget: int | None = None,
         patience: int = ROBUST.patience,
         stall_tolerance: float = ROBUST.stall_tolerance,
@@ -93,21 +80,14 @@ class RobustSearch(BestOf, PendingRows):
         oversample: int = ROBUST.oversample,
         vertices: tuple[FloatArray, FloatArray] | None = None,
     ) -> None:
-        check_soa_options(points, contraction, angle, dispersion, max_iterations, tolerance)
-        lo, hi = _as_bounds(lower, upper)
+        lo, hi = _as_bounds(problem.lower, problem.upper)
         self.d = lo.size
         self._lo, self._hi = lo, hi
-        self.maximize = maximize
-        self._rng = rng
-        self._soa = {
-            "points": int(points),
-            "contraction": contraction,
-            "angle": angle,
-            "dispersion": dispersion,
-            "tolerance": tolerance,
-        }
-        self.points = int(points)
-        self.max_iterations = int(max_iterations)
+        self.maximize = maximize = problem.maximize
+        self._rng = problem.rng
+        self._problem = problem
+        self.points = int(problem.settings.points)
+        self.max_iterations = int(problem.settings.max_iterations)
         full_budget = self.points * (self.max_iterations + 1)
         self.budget = full_budget if budget is None else budget
         if not _is_int(self.budget) or self.budget < 1:
@@ -127,7 +107,7 @@ class RobustSearch(BestOf, PendingRows):
         self.patience = int(patience)
         self.stall_tolerance = float(stall_tolerance)
         self.confirmations = int(confirmations)
-        self._starts = [np.asarray(s, dtype=np.float64) for s in starts]
+        self._starts = [np.asarray(s, dtype=np.float64) for s in problem.starts]
         self._best = Incumbent(maximize)
         self.nfev = 0
         self._base = 0
@@ -220,17 +200,12 @@ class RobustSearch(BestOf, PendingRows):
             self._run_ref = self._best.g
             self._stage = stage
             self.runs += 1
-            return SpiralSearch(
-                self._lo,
-                self._hi,
-                maximize=self.maximize,
-                rng=self._rng,
-                max_iterations=gens - 1,
+            run = replace(
+                self._problem,
+                settings=replace(self._problem.settings, max_iterations=gens - 1),
                 starts=starts,
-                patience=self.patience,
-                stall_tolerance=self.stall_tolerance,
-                **self._soa,  # type: ignore[arg-type]
             )
+            return SpiralSearch(run, patience=self.patience, stall_tolerance=self.stall_tolerance)
         return None
 
     def _end_of_run(self) -> None:

@@ -4,16 +4,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from app.engine.search.box import _as_bounds, _UnitMap
-from app.engine.search.defaults import SOA, _is_int, check_soa_options
+from app.engine.search.defaults import SOA, SpiralSettings, _is_int
 from app.engine.search.hull import BestOf, Incumbent, ValueSpread
 from app.engine.search.protocol import FloatArray, History, PendingRows
 
-__all__ = ["SpiralSearch", "rotate_rows", "rotation_matrix"]
+__all__ = ["SpiralProblem", "SpiralSearch", "rotate_rows", "rotation_matrix"]
 
 
 def rotation_matrix(d: int, angle: float) -> FloatArray:
@@ -66,6 +67,23 @@ def rotate_rows(
     return V
 
 
+@dataclass(frozen=True, eq=False)
+class SpiralProblem:
+    """What a search made of spiral runs is given (:class:`SpiralSearch`,
+    :class:`~app.engine.search.HybridSearch`, :class:`~app.engine.search.RobustSearch`): the box
+    ``lower``/``upper`` ``(d,)`` (validated by the search), the side (``maximize``: the maximum
+    instead of the minimum), the search's own random stream ``rng``, the spiral's ``settings``
+    and warm ``starts`` (points ``(d,)`` in box coordinates). Each search documents what it does
+    with them."""
+
+    lower: ArrayLike
+    upper: ArrayLike
+    rng: np.random.Generator
+    maximize: bool = False
+    settings: SpiralSettings = SOA
+    starts: Sequence[ArrayLike] = ()
+
+
 class SpiralSearch(BestOf, PendingRows):
     """Spiral Optimization (Tamura & Yasuda 2011) in a box, in ask/tell form.
 
@@ -82,9 +100,12 @@ class SpiralSearch(BestOf, PendingRows):
 
     Parameters
     ----------
+    problem : a :class:`SpiralProblem`, with:
     lower, upper : (d,) box, ``lower < upper`` in every dimension.
     maximize : search the maximum instead of the minimum.
     rng : this search's own random stream (initial points and dispersion draws).
+    settings : the spiral's parameters (:class:`~app.engine.search.SpiralSettings`, default the
+        library's :data:`~app.engine.search.SOA`); its fields ``points`` to ``tolerance`` are:
     points : population size ``m >= 2``.
     contraction : ``r`` in (0, 1): the spiral radius shrinks by ``r`` per generation on average.
     angle : ``θ`` [rad], the rotation angle of every plane rotation.
@@ -137,25 +158,15 @@ class SpiralSearch(BestOf, PendingRows):
 
     def __init__(
         self,
-        lower: ArrayLike,
-        upper: ArrayLike,
+        problem: SpiralProblem,
         *,
-        maximize: bool = False,
-        rng: np.random.Generator,
-        points: int = SOA.points,
-        contraction: float = SOA.contraction,
-        angle: float = SOA.angle,
-        dispersion: float = SOA.dispersion,
-        max_iterations: int = SOA.max_iterations,
-        tolerance: float = SOA.tolerance,
-        starts: Sequence[ArrayLike] = (),
         patience: int | None = None,
         stall_tolerance: float = 1e-6,
     ) -> None:
-        check_soa_options(points, contraction, angle, dispersion, max_iterations, tolerance)
         if patience is not None and (not _is_int(patience) or patience < 1):
             raise ValueError(f"patience must be None or an integer >= 1, got {patience!r}")
-        lo, hi = _as_bounds(lower, upper)
+        lo, hi = _as_bounds(problem.lower, problem.upper)
+        settings, rng, starts = problem.settings, problem.rng, problem.starts
         self.d = lo.size
         self.patience = None if patience is None else int(patience)
         self.stall_tolerance = float(stall_tolerance)
@@ -164,15 +175,15 @@ class SpiralSearch(BestOf, PendingRows):
         self._spread = ValueSpread()
         self._map = _UnitMap(lo, hi)
         self._rng = rng
-        self.points = int(points)
-        self.contraction = float(contraction)
-        self.dispersion = float(dispersion)
-        self.max_iterations = int(max_iterations)
-        self.tolerance = float(tolerance)
+        self.points = int(settings.points)
+        self.contraction = float(settings.contraction)
+        self.dispersion = float(settings.dispersion)
+        self.max_iterations = int(settings.max_iterations)
+        self.tolerance = float(settings.tolerance)
         self._de = max(self.d, 2)  # effective dimension (d = 1 embedded in the plane)
-        self.angle = float(angle)
+        self.angle = float(settings.angle)
         self._pairs = _plane_pairs(self._de)
-        self._best = Incumbent(maximize)
+        self._best = Incumbent(problem.maximize)
         self._best_u: FloatArray | None = None
         self.nfev = 0
         self.generations = 0
