@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -11,8 +11,7 @@ import numpy as np
 from app.engine.search import (
     POLISH_METHODS,
     ROBUST,
-    SOA_DEFAULTS,
-    SpiralSettings,
+    SoaSettings,
     check_soa_options,
 )
 
@@ -27,15 +26,25 @@ Monte Carlo, vertices + SOA + local polish."""
 DEFAULT_METHOD = "robust"
 """The method :func:`~app.engine.propagate.propagate` and the spec use unless told."""
 
-OPTION_DEFAULTS: dict[str, Any] = {
-    **SOA_DEFAULTS,
-    "polish_evaluations": None,
-    "polish_method": "Nelder-Mead",
-    "patience": ROBUST.patience,
-    "confirmations": ROBUST.confirmations,
-    "keep_visited": True,
-    "visited_limit": 100_000,
-}
+
+@dataclass(frozen=True)
+class _Options(SoaSettings):
+    """Resolved options: the SOA settings (validated by :class:`SpiralSettings`; an instance is
+    the spiral settings of its searches) and the others of :data:`OPTION_DEFAULTS`, whose values
+    are this class's field defaults."""
+
+    polish_evaluations: int | None = None
+    polish_method: str = "Nelder-Mead"
+    patience: int = ROBUST.patience
+    confirmations: int = ROBUST.confirmations
+    keep_visited: bool = True
+    visited_limit: int = 100_000
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+OPTION_DEFAULTS: dict[str, Any] = _Options().as_dict()
 """Every option :func:`propagate` accepts, with its default. The SOA settings (``points``,
 ``contraction``, ``angle``, ``dispersion``, ``max_iterations``, ``tolerance``, ``seed``) apply to
 ``soa``, ``hybrid`` and ``robust`` (for ``robust`` the budget of each search is ``points ×
@@ -47,31 +56,6 @@ method's budget and stream; ``polish_evaluations`` (default ``200·(d + 1)`` per
 ``100·(d + 1)`` rows per run); ``keep_visited``/``visited_limit`` to all. An option that
 does not apply to the chosen method is accepted and ignored, so one option set can drive every
 method."""
-
-
-@dataclass(frozen=True)
-class _Options:
-    points: int
-    contraction: float
-    angle: float
-    dispersion: float
-    max_iterations: int
-    tolerance: float
-    seed: int
-    polish_evaluations: int | None
-    polish_method: str
-    patience: int
-    confirmations: int
-    keep_visited: bool
-    visited_limit: int
-
-    def as_dict(self) -> dict[str, Any]:
-        return {k: getattr(self, k) for k in OPTION_DEFAULTS}
-
-    @property
-    def spiral(self) -> SpiralSettings:
-        """The spiral parameters of these options, as the spiral searches take them."""
-        return SpiralSettings(**{f.name: getattr(self, f.name) for f in fields(SpiralSettings)})
 
 
 def _is_int(v: object) -> bool:

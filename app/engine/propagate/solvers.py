@@ -152,7 +152,7 @@ def _solve_per_side(
                 level.hf,
                 rng=stream(o.seed, "search", name, side, alpha_key(level.alpha)),
                 maximize=side == "upper",
-                settings=o.spiral,
+                settings=o,
                 starts=starts,
             )
             s = make(name, side, problem)

@@ -6,22 +6,20 @@ from dataclasses import replace
 
 import numpy as np
 
-from app.engine.search.box import _as_bounds, box_vertices
 from app.engine.search.defaults import (
     POLISH_METHODS,
     _is_int,
     default_polish_evaluations,
 )
 from app.engine.search.fixed import FixedSearch
-from app.engine.search.hull import BestOf, Incumbent
 from app.engine.search.polish import PolishSearch
-from app.engine.search.protocol import FloatArray, History, Search
-from app.engine.search.spiral import SpiralProblem, SpiralSearch
+from app.engine.search.protocol import FloatArray, Search
+from app.engine.search.spiral import SpiralProblem, SpiralSearch, _SpiralStages
 
 __all__ = ["HybridSearch"]
 
 
-class HybridSearch(BestOf):
+class HybridSearch(_SpiralStages):
     """Vertices, then SOA started from the best vertex, then a bounded local polish.
 
     Stage 1 evaluates the ``2^d`` box corners (or takes them pre-evaluated: ``vertices=(V, fV)``,
@@ -43,12 +41,7 @@ class HybridSearch(BestOf):
         polish_method: str = "Nelder-Mead",
         vertices: tuple[FloatArray, FloatArray] | None = None,
     ) -> None:
-        lo, hi = _as_bounds(problem.lower, problem.upper)
-        self.d = lo.size
-        self._lo, self._hi = lo, hi
-        self.maximize = maximize = problem.maximize
-        self._problem = problem
-        self._starts = [np.asarray(s, dtype=np.float64) for s in problem.starts]
+        super().__init__(problem)
         budget = (
             default_polish_evaluations(self.d) if polish_evaluations is None else polish_evaluations
         )
@@ -60,17 +53,12 @@ class HybridSearch(BestOf):
             )
         self.polish_evaluations = int(budget)
         self.polish_method = polish_method
-        self._best = Incumbent(maximize)
-        self.nfev = 0
-        self._base = 0  # nfev of finished stages
-        self.history = History()
-        self.message = ""
         self._soa: SpiralSearch | None = None
         self._polish: PolishSearch | None = None
         self._vertex: FixedSearch | None = None
         self._stage = "vertex"
         if vertices is None:
-            self._vertex = FixedSearch(box_vertices(lo, hi), maximize=maximize, stage="vertex")
+            self._vertex = self._vertex_stage()
         else:
             V, fV = vertices
             self._best.update(np.asarray(V, dtype=np.float64), fV)

@@ -33,22 +33,22 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import ArrayLike
 
-from app.engine.search.box import _as_bounds, box_vertices, uniform_rows
+from app.engine.search.box import uniform_rows
 from app.engine.search.defaults import (
     MAX_VERTEX_DIMENSIONS,
     ROBUST,
     _is_int,
 )
 from app.engine.search.fixed import FixedSearch
-from app.engine.search.hull import BestOf, Incumbent, ValueSpread
+from app.engine.search.hull import ValueSpread
 from app.engine.search.polish import PolishSearch
-from app.engine.search.protocol import FloatArray, History, PendingRows, Search
-from app.engine.search.spiral import SpiralProblem, SpiralSearch
+from app.engine.search.protocol import FloatArray, PendingRows, Search
+from app.engine.search.spiral import SpiralProblem, SpiralSearch, _SpiralStages
 
 __all__ = ["RobustSearch"]
 
 
-class RobustSearch(BestOf, PendingRows):
+class RobustSearch(_SpiralStages, PendingRows):
     """SOA with a stagnation rule and cold restarts, box vertices first, a polish after every run.
 
     Parameters
@@ -80,12 +80,8 @@ class RobustSearch(BestOf, PendingRows):
         oversample: int = ROBUST.oversample,
         vertices: tuple[FloatArray, FloatArray] | None = None,
     ) -> None:
-        lo, hi = _as_bounds(problem.lower, problem.upper)
-        self.d = lo.size
-        self._lo, self._hi = lo, hi
-        self.maximize = maximize = problem.maximize
+        super().__init__(problem)
         self._rng = problem.rng
-        self._problem = problem
         self.points = int(problem.settings.points)
         self.max_iterations = int(problem.settings.max_iterations)
         full_budget = self.points * (self.max_iterations + 1)
@@ -107,12 +103,6 @@ class RobustSearch(BestOf, PendingRows):
         self.patience = int(patience)
         self.stall_tolerance = float(stall_tolerance)
         self.confirmations = int(confirmations)
-        self._starts = [np.asarray(s, dtype=np.float64) for s in problem.starts]
-        self._best = Incumbent(maximize)
-        self.nfev = 0
-        self._base = 0
-        self.history = History()
-        self.message = ""
         self.runs = 0
         self.restarts = 0
         self._agreed = 0
@@ -130,7 +120,7 @@ class RobustSearch(BestOf, PendingRows):
             self.nfev = self._base = int(V.shape[0])
             self.history.append(self._best.value, self.nfev, "vertex")
         elif self.d <= MAX_VERTEX_DIMENSIONS and 4 * 2**self.d <= self.budget:
-            self._cur = FixedSearch(box_vertices(lo, hi), maximize=maximize, stage="vertex")
+            self._cur = self._vertex_stage()
             self._stage = "vertex"
         self._warm = [*self._starts]
         self._queue = ["soa_warm", "polish", "sample", "soa_cold", "polish", "check"]

@@ -9,8 +9,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from app.engine.search.box import _as_bounds, _UnitMap
+from app.engine.search.box import _as_bounds, _UnitMap, box_vertices
 from app.engine.search.defaults import SOA, SpiralSettings, _is_int
+from app.engine.search.fixed import FixedSearch
 from app.engine.search.hull import BestOf, Incumbent, ValueSpread
 from app.engine.search.protocol import FloatArray, History, PendingRows
 
@@ -82,6 +83,32 @@ class SpiralProblem:
     maximize: bool = False
     settings: SpiralSettings = SOA
     starts: Sequence[ArrayLike] = ()
+
+
+class _SpiralStages(BestOf):
+    """The state shared by the searches that run stages (vertices, spiral runs, polish) on one
+    :class:`SpiralProblem` (:class:`~app.engine.search.HybridSearch`,
+    :class:`~app.engine.search.RobustSearch`): the validated box ``_lo``/``_hi`` of ``d``
+    dimensions, the side ``maximize``, the problem, its warm starts ``_starts``, the incumbent
+    over all stages, ``nfev`` (``_base``: the rows of the finished stages), the history and the
+    final message."""
+
+    def __init__(self, problem: SpiralProblem) -> None:
+        lo, hi = _as_bounds(problem.lower, problem.upper)
+        self.d = lo.size
+        self._lo, self._hi = lo, hi
+        self.maximize = problem.maximize
+        self._problem = problem
+        self._starts = [np.asarray(s, dtype=np.float64) for s in problem.starts]
+        self._best = Incumbent(problem.maximize)
+        self.nfev = 0
+        self._base = 0
+        self.history = History()
+        self.message = ""
+
+    def _vertex_stage(self) -> FixedSearch:
+        """The stage that evaluates the ``2^d`` corners of the box."""
+        return FixedSearch(box_vertices(self._lo, self._hi), maximize=self.maximize, stage="vertex")
 
 
 class SpiralSearch(BestOf, PendingRows):
