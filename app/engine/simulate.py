@@ -64,170 +64,98 @@ _FASTMATH: Final[frozenset[str]] = frozenset({"contract"})
 
 
 # --------------------------------------------------------------------------- kernel
-@njit(cache=True, nogil=True, fastmath=set(_FASTMATH))
-def _run_part(
+# Inline helpers: numba inlines them into the kernels at the IR level (``inline="always"``), so
+# the compiled loops are the same as with the code written out (same flops, same order).
+@njit(inline="always")
+def _part_chunks(p: int, n_parts: int, n_chunks: int) -> tuple[int, int]:  # pragma: no cover
+    """Lane chunks ``[lo, hi)`` of part ``p`` of ``n_parts`` (contiguous, in batch order)."""
+    return (p * n_chunks) // n_parts, ((p + 1) * n_chunks) // n_parts
+
+
+@njit(inline="always")
+def _load_chunk(
     coef: NDArray[np.float64],
     row: NDArray[np.intp],
     scale: NDArray[np.float64],
     road: NDArray[np.float64],
-    chunk_start: int,
-    chunk_stop: int,
-    do_env: bool,
-    do_hist: bool,
-    hist_slot: NDArray[np.intp],
-    red_f: NDArray[np.float64],
-    red_i: NDArray[np.int64],
-    env_f: NDArray[np.float64],
-    env_i: NDArray[np.int64],
-    hist: NDArray[np.float64],
+    b0: int,
+    nv: int,
+    cf: NDArray[np.float64],
+    rw: NDArray[np.intp],
+    sc: NDArray[np.float64],
+    U: NDArray[np.float64],
+    X: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
-    """Simulate lane chunks ``[chunk_start, chunk_stop)``; see :func:`_kernel`."""
-    W = LANES
-    B = coef.shape[0]
-    N = road.shape[1]
-    need_y = do_env or do_hist
-    cf = np.empty((_N_COEF, W))
-    S = np.empty((4, W))
-    U = np.empty(W)
-    UN = np.empty(W)
-    R = np.empty((12, W))
-    I = np.empty((8, W), dtype=np.int32)  # noqa: E741
-    Y = np.empty((4, W))
-    TX = np.empty(W // 2)
-    TN = np.empty(W // 2)
-    rw = np.empty(W, dtype=np.intp)
-    sc = np.empty(W)
-    for c in range(chunk_start, chunk_stop):
-        b0 = c * W
-        nv = min(W, B - b0)
-        # Load the chunk; padding lanes repeat the last valid variant (results dropped).
-        for j in range(W):
-            b = b0 + min(j, nv - 1)
-            for q in range(_N_COEF):
-                cf[q, j] = coef[b, q]
-            rw[j] = row[b]
-            sc[j] = scale[b]
-            u0 = sc[j] * road[rw[j], 0]
-            U[j] = u0
-            S[0, j] = u0  # at rest in equilibrium on the road: z1 = z2 = xi(0)
-            S[1, j] = u0
-            S[2, j] = 0.0
-            S[3, j] = 0.0
-            for q in range(4):
-                R[q, j] = -np.inf
-                R[4 + q, j] = np.inf
-                R[8 + q, j] = 0.0
-            for q in range(8):
-                I[q, j] = 0
-        for k in range(N):
-            kn = min(k + 1, N - 1)
-            k32 = np.int32(k)
-            for j in range(W):
-                UN[j] = sc[j] * road[rw[j], kn]
-            for j in range(W):
-                x0 = S[0, j]
-                x1 = S[1, j]
-                x2 = S[2, j]
-                x3 = S[3, j]
-                u = U[j]
-                un = UN[j]
-                # outputs at t_k
-                ws = x0 - x1
-                rh = x1 - u
-                tf = -cf[26, j] * rh
-                acc = cf[24, j] * ws + cf[25, j] * (x2 - x3)
-                # fused reductions (strict comparisons: first index attaining the extreme)
-                m = R[0, j]
-                I[0, j] = k32 if acc > m else I[0, j]
-                R[0, j] = max(m, acc)
-                m = R[4, j]
-                I[4, j] = k32 if acc < m else I[4, j]
-                R[4, j] = min(m, acc)
-                m = R[1, j]
-                I[1, j] = k32 if tf > m else I[1, j]
-                R[1, j] = max(m, tf)
-                m = R[5, j]
-                I[5, j] = k32 if tf < m else I[5, j]
-                R[5, j] = min(m, tf)
-                m = R[2, j]
-                I[2, j] = k32 if ws > m else I[2, j]
-                R[2, j] = max(m, ws)
-                m = R[6, j]
-                I[6, j] = k32 if ws < m else I[6, j]
-                R[6, j] = min(m, ws)
-                m = R[3, j]
-                I[3, j] = k32 if rh > m else I[3, j]
-                R[3, j] = max(m, rh)
-                m = R[7, j]
-                I[7, j] = k32 if rh < m else I[7, j]
-                R[7, j] = min(m, rh)
-                R[8, j] += acc * acc
-                R[9, j] += tf * tf
-                R[10, j] += ws * ws
-                R[11, j] += rh * rh
-                if need_y:
-                    Y[0, j] = acc
-                    Y[1, j] = tf
-                    Y[2, j] = ws
-                    Y[3, j] = rh
-                # exact FOH step to t_{k+1} (value unused after the last sample);
-                # the state-dependent chain is kept short (3 dependent flops).
-                S[0, j] = (cf[0, j] * x0 + (cf[1, j] * x1 + (cf[16, j] * u + cf[20, j] * un))) + (
-                    cf[2, j] * x2 + cf[3, j] * x3
-                )
-                S[1, j] = (cf[4, j] * x0 + (cf[5, j] * x1 + (cf[17, j] * u + cf[21, j] * un))) + (
-                    cf[6, j] * x2 + cf[7, j] * x3
-                )
-                S[2, j] = (cf[8, j] * x0 + (cf[9, j] * x1 + (cf[18, j] * u + cf[22, j] * un))) + (
-                    cf[10, j] * x2 + cf[11, j] * x3
-                )
-                S[3, j] = (cf[12, j] * x0 + (cf[13, j] * x1 + (cf[19, j] * u + cf[23, j] * un))) + (
-                    cf[14, j] * x2 + cf[15, j] * x3
-                )
-                U[j] = un
-            if need_y:
-                if do_hist:
-                    for o in range(4):
-                        s = hist_slot[o]
-                        if s >= 0:
-                            for j in range(nv):
-                                hist[s, b0 + j, k] = Y[o, j]
-                if do_env:
-                    # Lane maxima/minima by a halving tree (elementwise, vectorizable);
-                    # padding lanes duplicate a valid lane, so they never change the
-                    # extreme value, and the index scan stops at the first valid lane.
-                    for o in range(4):
-                        for j in range(W // 2):
-                            a = Y[o, j]
-                            c = Y[o, j + W // 2]
-                            TX[j] = max(a, c)
-                            TN[j] = min(a, c)
-                        h = W // 4
-                        while h >= 1:
-                            for j in range(h):
-                                TX[j] = max(TX[j], TX[j + h])
-                                TN[j] = min(TN[j], TN[j + h])
-                            h //= 2
-                        vmax = TX[0]
-                        vmin = TN[0]
-                        if vmax > env_f[k, o]:
-                            for j in range(nv):
-                                if Y[o, j] == vmax:
-                                    env_f[k, o] = Y[o, j]
-                                    env_i[k, o] = b0 + j
-                                    break
-                        if vmin < env_f[k, 4 + o]:
-                            for j in range(nv):
-                                if Y[o, j] == vmin:
-                                    env_f[k, 4 + o] = Y[o, j]
-                                    env_i[k, 4 + o] = b0 + j
-                                    break
-        for j in range(nv):
-            b = b0 + j
-            for q in range(12):
-                red_f[b, q] = R[q, j]
-            for q in range(8):
-                red_i[b, q] = I[q, j]
+    """Load the chunk of ``nv`` variants from batch index ``b0`` into the lanes: coefficients
+    ``cf``, road rows ``rw`` and scales ``sc``, the first road sample ``U`` and the vehicle state
+    ``X`` (4, lanes) at rest in equilibrium on the road (``z1 = z2 = xi(0)``, zero velocities).
+    Padding lanes repeat the last valid variant (their results are dropped)."""
+    for j in range(LANES):
+        b = b0 + min(j, nv - 1)
+        for q in range(cf.shape[0]):
+            cf[q, j] = coef[b, q]
+        rw[j] = row[b]
+        sc[j] = scale[b]
+        u0 = sc[j] * road[rw[j], 0]
+        U[j] = u0
+        X[0, j] = u0
+        X[1, j] = u0
+        X[2, j] = 0.0
+        X[3, j] = 0.0
+
+
+@njit(inline="always")
+def _load_road(
+    road: NDArray[np.float64],
+    rw: NDArray[np.intp],
+    sc: NDArray[np.float64],
+    k: int,
+    UN: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    """Every lane's scaled road height at sample ``k`` into ``UN``."""
+    for j in range(LANES):
+        UN[j] = sc[j] * road[rw[j], k]
+
+
+@njit(inline="always")
+def _reduce(
+    R: NDArray[np.float64],
+    I: NDArray[np.int32],  # noqa: E741
+    q: int,
+    j: int,
+    v: float,
+    k: np.int32,
+) -> None:  # pragma: no cover - compiled
+    """Fold output ``q``'s value ``v`` at sample ``k`` into lane ``j``'s reductions: maximum
+    ``R[q]``, minimum ``R[4 + q]`` with the first index attaining each (strict comparisons) in
+    ``I[q]``/``I[4 + q]``, and the sum of squares ``R[8 + q]``."""
+    m = R[q, j]
+    I[q, j] = k if v > m else I[q, j]
+    R[q, j] = max(m, v)
+    m = R[4 + q, j]
+    I[4 + q, j] = k if v < m else I[4 + q, j]
+    R[4 + q, j] = min(m, v)
+    R[8 + q, j] += v * v
+
+
+@njit(inline="always")
+def _foh_row(
+    cf: NDArray[np.float64],
+    i: int,
+    j: int,
+    x0: float,
+    x1: float,
+    x2: float,
+    x3: float,
+    u: float,
+    un: float,
+) -> float:  # pragma: no cover - compiled
+    """State ``i`` of lane ``j`` after the exact FOH step, from the packed ``ad`` row ``i`` and
+    ``g_now``/``g_next`` (:func:`pack_coefficients`); the state-dependent chain is kept short
+    (3 dependent flops)."""
+    return (
+        cf[4 * i, j] * x0 + (cf[4 * i + 1, j] * x1 + (cf[16 + i, j] * u + cf[20 + i, j] * un))
+    ) + (cf[4 * i + 2, j] * x2 + cf[4 * i + 3, j] * x3)
 
 
 @njit(cache=True, nogil=True, parallel=True, fastmath=set(_FASTMATH))
@@ -253,12 +181,12 @@ def _kernel(
     env_f/env_i (n_parts, N, 8) per-part envelopes [max x4, min x4] (reduced into part 0
     at the end when ``do_env``), hist (n_hist, B, N) when ``do_hist``.
     """
+    W = LANES
     B = coef.shape[0]
     N = road.shape[1]
-    n_chunks = (B + LANES - 1) // LANES
+    n_chunks = (B + W - 1) // W
     for p in prange(n_parts):
-        c_lo = (p * n_chunks) // n_parts
-        c_hi = ((p + 1) * n_chunks) // n_parts
+        c_lo, c_hi = _part_chunks(p, n_parts, n_chunks)
         if do_env:
             for k in range(N):
                 for q in range(4):
@@ -266,22 +194,103 @@ def _kernel(
                     env_f[p, k, 4 + q] = np.inf
                     env_i[p, k, q] = -1
                     env_i[p, k, 4 + q] = -1
-        _run_part(
-            coef,
-            row,
-            scale,
-            road,
-            c_lo,
-            c_hi,
-            do_env,
-            do_hist,
-            hist_slot,
-            red_f,
-            red_i,
-            env_f[p],
-            env_i[p],
-            hist,
-        )
+        need_y = do_env or do_hist
+        cf = np.empty((_N_COEF, W))
+        S = np.empty((4, W))
+        U = np.empty(W)
+        UN = np.empty(W)
+        R = np.empty((12, W))
+        I = np.empty((8, W), dtype=np.int32)  # noqa: E741
+        Y = np.empty((4, W))
+        TX = np.empty(W // 2)
+        TN = np.empty(W // 2)
+        rw = np.empty(W, dtype=np.intp)
+        sc = np.empty(W)
+        for c in range(c_lo, c_hi):
+            b0 = c * W
+            nv = min(W, B - b0)
+            _load_chunk(coef, row, scale, road, b0, nv, cf, rw, sc, U, S)
+            for j in range(W):
+                for q in range(4):
+                    R[q, j] = -np.inf
+                    R[4 + q, j] = np.inf
+                    R[8 + q, j] = 0.0
+                for q in range(8):
+                    I[q, j] = 0
+            for k in range(N):
+                k32 = np.int32(k)
+                _load_road(road, rw, sc, min(k + 1, N - 1), UN)
+                for j in range(W):
+                    x0 = S[0, j]
+                    x1 = S[1, j]
+                    x2 = S[2, j]
+                    x3 = S[3, j]
+                    u = U[j]
+                    un = UN[j]
+                    # outputs at t_k
+                    ws = x0 - x1
+                    rh = x1 - u
+                    tf = -cf[26, j] * rh
+                    acc = cf[24, j] * ws + cf[25, j] * (x2 - x3)
+                    # fused reductions (in the order of OUTPUTS)
+                    _reduce(R, I, 0, j, acc, k32)
+                    _reduce(R, I, 1, j, tf, k32)
+                    _reduce(R, I, 2, j, ws, k32)
+                    _reduce(R, I, 3, j, rh, k32)
+                    if need_y:
+                        Y[0, j] = acc
+                        Y[1, j] = tf
+                        Y[2, j] = ws
+                        Y[3, j] = rh
+                    # exact FOH step to t_{k+1} (value unused after the last sample)
+                    S[0, j] = _foh_row(cf, 0, j, x0, x1, x2, x3, u, un)
+                    S[1, j] = _foh_row(cf, 1, j, x0, x1, x2, x3, u, un)
+                    S[2, j] = _foh_row(cf, 2, j, x0, x1, x2, x3, u, un)
+                    S[3, j] = _foh_row(cf, 3, j, x0, x1, x2, x3, u, un)
+                    U[j] = un
+                if need_y:
+                    if do_hist:
+                        for o in range(4):
+                            s = hist_slot[o]
+                            if s >= 0:
+                                for j in range(nv):
+                                    hist[s, b0 + j, k] = Y[o, j]
+                    if do_env:
+                        # Lane maxima/minima by a halving tree (elementwise, vectorizable);
+                        # padding lanes duplicate a valid lane, so they never change the
+                        # extreme value, and the index scan stops at the first valid lane.
+                        for o in range(4):
+                            for j in range(W // 2):
+                                a = Y[o, j]
+                                c = Y[o, j + W // 2]
+                                TX[j] = max(a, c)
+                                TN[j] = min(a, c)
+                            h = W // 4
+                            while h >= 1:
+                                for j in range(h):
+                                    TX[j] = max(TX[j], TX[j + h])
+                                    TN[j] = min(TN[j], TN[j + h])
+                                h //= 2
+                            vmax = TX[0]
+                            vmin = TN[0]
+                            if vmax > env_f[p, k, o]:
+                                for j in range(nv):
+                                    if Y[o, j] == vmax:
+                                        env_f[p, k, o] = Y[o, j]
+                                        env_i[p, k, o] = b0 + j
+                                        break
+                            if vmin < env_f[p, k, 4 + o]:
+                                for j in range(nv):
+                                    if Y[o, j] == vmin:
+                                        env_f[p, k, 4 + o] = Y[o, j]
+                                        env_i[p, k, 4 + o] = b0 + j
+                                        break
+            for j in range(nv):
+                b = b0 + j
+                for q in range(12):
+                    red_f[b, q] = R[q, j]
+                for q in range(8):
+                    red_i[b, q] = I[q, j]
     if do_env:
         # Parts hold increasing batch ranges: strict comparisons keep the first index.
         for p in range(1, n_parts):
@@ -322,8 +331,7 @@ def _wk_kernel(
     N = road.shape[1]
     n_chunks = (B + W - 1) // W
     for p in prange(n_parts):
-        c_lo = (p * n_chunks) // n_parts
-        c_hi = ((p + 1) * n_chunks) // n_parts
+        c_lo, c_hi = _part_chunks(p, n_parts, n_chunks)
         cf = np.empty((_N_WCOEF, W))
         X = np.empty((4, W))
         Q = np.empty((8, W))
@@ -337,25 +345,13 @@ def _wk_kernel(
         for c in range(c_lo, c_hi):
             b0 = c * W
             nv = min(W, B - b0)
+            _load_chunk(coef, row, scale, road, b0, nv, cf, rw, sc, U, X)
             for j in range(W):
-                b = b0 + min(j, nv - 1)
-                for q in range(_N_WCOEF):
-                    cf[q, j] = coef[b, q]
-                rw[j] = row[b]
-                sc[j] = scale[b]
-                u0 = sc[j] * road[rw[j], 0]
-                U[j] = u0
-                X[0, j] = u0
-                X[1, j] = u0
-                X[2, j] = 0.0
-                X[3, j] = 0.0
                 for q in range(8):
                     Q[q, j] = 0.0
                 acc[j] = 0.0
             for k in range(N):
-                kn = min(k + 1, N - 1)
-                for j in range(W):
-                    UN[j] = sc[j] * road[rw[j], kn]
+                _load_road(road, rw, sc, min(k + 1, N - 1), UN)
                 for j in range(W):
                     y = 0.0
                     for q in range(8):

@@ -29,49 +29,39 @@ _MODEL = ("model.m1", "model.m2", "model.k1", "model.c1", "model.k2")
 
 @njit(cache=True, nogil=True)
 def _update(
-    m1: NDArray[np.float64],
-    m2: NDArray[np.float64],
-    k1: NDArray[np.float64],
-    c1: NDArray[np.float64],
-    k2: NDArray[np.float64],
+    model: NDArray[np.float64],
     om2: NDArray[np.float64],
     lower: NDArray[np.float64],
     upper: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
-    B = m1.shape[0]
+    """Fold the gains of the ``B`` parameter sets ``model`` ``(5, B)`` (rows in the order of
+    ``_MODEL``) at the squared angular frequencies ``om2`` ``(F,)`` into ``lower``/``upper``."""
+    B = model.shape[1]
     F = om2.shape[0]
     for b in range(B):
-        M = m1[b] + m2[b]
+        m1, m2, k1, c1, k2 = model[0, b], model[1, b], model[2, b], model[3, b], model[4, b]
+        M = m1 + m2
         for j in range(F):
             x = om2[j]
-            ci2 = c1[b] * c1[b] * x
-            ar = k1[b] - m1[b] * x
-            br = (k1[b] + k2[b]) - m2[b] * x
-            dr = ar * br - k1[b] * k1[b]
-            di = k2[b] - M * x
+            ci2 = c1 * c1 * x
+            ar = k1 - m1 * x
+            br = (k1 + k2) - m2 * x
+            dr = ar * br - k1 * k1
+            di = k2 - M * x
             om4_inv = (x * x) / (dr * dr + ci2 * di * di)
-            t = M * k1[b] - (m1[b] * m2[b]) * x
+            t = M * k1 - (m1 * m2) * x
             rel2 = (t * t + M * M * ci2) * om4_inv
-            g0 = k2[b] * k2[b] * (k1[b] * k1[b] + ci2) * om4_inv  # acceleration
-            g1 = k2[b] * k2[b] * rel2  # tire_force
-            g2 = (k2[b] * m1[b]) ** 2 * om4_inv  # working_space
+            g0 = k2 * k2 * (k1 * k1 + ci2) * om4_inv  # acceleration
+            g1 = k2 * k2 * rel2  # tire_force
+            g2 = (k2 * m1) ** 2 * om4_inv  # working_space
             g3 = rel2  # road_holding
-            if g0 < lower[0, j]:
-                lower[0, j] = g0
-            if g0 > upper[0, j]:
-                upper[0, j] = g0
-            if g1 < lower[1, j]:
-                lower[1, j] = g1
-            if g1 > upper[1, j]:
-                upper[1, j] = g1
-            if g2 < lower[2, j]:
-                lower[2, j] = g2
-            if g2 > upper[2, j]:
-                upper[2, j] = g2
-            if g3 < lower[3, j]:
-                lower[3, j] = g3
-            if g3 > upper[3, j]:
-                upper[3, j] = g3
+            # widen each output's extremes (in the order of OUTPUTS)
+            gains = (g0, g1, g2, g3)
+            for o in range(4):
+                if gains[o] < lower[o, j]:
+                    lower[o, j] = gains[o]
+                if gains[o] > upper[o, j]:
+                    upper[o, j] = gains[o]
 
 
 def update_gain_envelope(
@@ -87,11 +77,11 @@ def update_gain_envelope(
     ``model.k2`` [N/m], each scalar or ``(B,)``; ``f`` the frequencies [Hz], shape ``(F,)``.
     """
     cols = np.broadcast_arrays(*(np.atleast_1d(np.asarray(params[n], float)) for n in _MODEL))
-    m1, m2, k1, c1, k2 = (np.ascontiguousarray(c, dtype=np.float64) for c in cols)
+    model = np.ascontiguousarray(np.stack(cols), dtype=np.float64)
     om2 = np.ascontiguousarray((2.0 * np.pi * np.asarray(f, dtype=np.float64)) ** 2)
     if lower.shape != (len(OUTPUTS), om2.size) or upper.shape != lower.shape:
         raise ValueError(f"lower/upper must have shape ({len(OUTPUTS)}, {om2.size})")
-    _update(m1, m2, k1, c1, k2, om2, lower, upper)
+    _update(model, om2, lower, upper)
 
 
 class GainEnvelope:
