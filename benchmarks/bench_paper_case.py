@@ -40,6 +40,7 @@ from app.contract.presets import load_preset
 from app.contract.spec import parse_spec
 from app.engine.quarter_car import QuarterCarParams
 from app.engine.simulate import pack_coefficients
+from app.engine.vehicle import quarter_car_params
 
 
 def lsim_seconds_per_simulation(samples: int) -> float:
@@ -117,13 +118,7 @@ def plain_kernel_seconds_per_simulation(samples: int = 200) -> float:
     k2 = rng.uniform(135000.0, 165000.0, samples)
     batch = {"model.m1": m1, "model.k2": k2}
     values = problem.values(batch)
-    params = QuarterCarParams.from_values(
-        m1=values["model.m1"],
-        m2=values["model.m2"],
-        k1=values["model.k1"],
-        c1=values["model.c1"],
-        k2=values["model.k2"],
-    )
+    params = quarter_car_params(values)
     coef = pack_coefficients(params, problem.dt)
     road = np.ascontiguousarray(problem.road_height())
     _plain_kernel(coef[:2], road)  # compile (or load the cache)

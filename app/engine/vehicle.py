@@ -39,6 +39,7 @@ __all__ = [
     "Iso8608Road",
     "ProfileRoad",
     "QuarterCarProblem",
+    "quarter_car_params",
 ]
 
 MODEL_PARAMETERS = ("model.m1", "model.m2", "model.k1", "model.c1", "model.k2", "model.g")
@@ -59,6 +60,15 @@ OUTPUT_UNITS: dict[str, str] = {**KERNEL_OUTPUT_UNITS, **DERIVED_OUTPUT_UNITS}
 _CACHE_BYTES = 256 * 2**20
 #: Largest per-call array of resampled road rows; bigger batches are simulated in chunks.
 _TABLE_ROWS_BYTES = 32 * 2**20
+
+
+def quarter_car_params(values: Mapping[str, ArrayLike]) -> QuarterCarParams:
+    """The quarter-car variants of a batch of parameter values keyed by their dotted paths
+    (``model.m1``, ``model.m2`` [kg], ``model.k1`` [N/m], ``model.c1`` [N s/m], ``model.k2``
+    [N/m]; scalars or ``(B,)``, as :meth:`QuarterCarProblem.values` gives them)."""
+    return QuarterCarParams.from_values(
+        **{name.removeprefix("model."): values[name] for name in MODEL_PARAMETERS[:5]}
+    )
 
 
 @dataclass(frozen=True)
@@ -302,13 +312,7 @@ class QuarterCarProblem:
         weighted_rms: bool,
         threads: int | None,
     ) -> SimulationResult:
-        params = QuarterCarParams.from_values(
-            m1=values["model.m1"],
-            m2=values["model.m2"],
-            k1=values["model.k1"],
-            c1=values["model.c1"],
-            k2=values["model.k2"],
-        )
+        params = quarter_car_params(values)
         rows, index, scale = self.road_rows(values)
         derived = [o for o in self.outputs if o in DERIVED_OUTPUTS]
         kernel = [o for o in self.outputs if o not in DERIVED_OUTPUTS]
