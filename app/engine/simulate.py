@@ -61,15 +61,33 @@ _N_WCOEF: Final[int] = 72
 # Only FMA contraction: it is at least as accurate as separate multiply/add and keeps
 # IEEE semantics for inf/NaN and comparisons (no nnan/ninf/reassoc).
 _FASTMATH: Final[frozenset[str]] = frozenset({"contract"})
+#: cf, rw, sc, U, UN of :func:`_lane_buffers`.
+_LaneBuffers = tuple[
+    NDArray[np.float64],
+    NDArray[np.intp],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+]
 
 
 # --------------------------------------------------------------------------- kernel
-# Inline helpers: numba inlines them into the kernels at the IR level (``inline="always"``), so
-# the compiled loops are the same as with the code written out (same flops, same order).
+# Inline helpers: numba inlines them into the kernels at the IR level (``inline="always"``): the
+# kernels compute the same flops in the same order as with the code written out (bitwise the
+# same results) and run as fast (benchmarks/bench_simulate.py).
 @njit(inline="always")
 def _part_chunks(p: int, n_parts: int, n_chunks: int) -> tuple[int, int]:  # pragma: no cover
     """Lane chunks ``[lo, hi)`` of part ``p`` of ``n_parts`` (contiguous, in batch order)."""
     return (p * n_chunks) // n_parts, ((p + 1) * n_chunks) // n_parts
+
+
+@njit(inline="always")
+def _lane_buffers(n_coef: int) -> _LaneBuffers:  # pragma: no cover - compiled
+    """The per-lane inputs of one part, uninitialized: coefficients ``cf`` ``(n_coef, LANES)``,
+    road rows ``rw``, scales ``sc``, road heights now ``U`` and next ``UN`` (filled by
+    :func:`_load_chunk` and :func:`_load_road`)."""
+    W = LANES
+    return np.empty((n_coef, W)), np.empty(W, dtype=np.intp), np.empty(W), np.empty(W), np.empty(W)
 
 
 @njit(inline="always")
@@ -195,17 +213,13 @@ def _kernel(
                     env_i[p, k, q] = -1
                     env_i[p, k, 4 + q] = -1
         need_y = do_env or do_hist
-        cf = np.empty((_N_COEF, W))
+        cf, rw, sc, U, UN = _lane_buffers(_N_COEF)
         S = np.empty((4, W))
-        U = np.empty(W)
-        UN = np.empty(W)
         R = np.empty((12, W))
         I = np.empty((8, W), dtype=np.int32)  # noqa: E741
         Y = np.empty((4, W))
         TX = np.empty(W // 2)
         TN = np.empty(W // 2)
-        rw = np.empty(W, dtype=np.intp)
-        sc = np.empty(W)
         for c in range(c_lo, c_hi):
             b0 = c * W
             nv = min(W, B - b0)
@@ -332,16 +346,12 @@ def _wk_kernel(
     n_chunks = (B + W - 1) // W
     for p in prange(n_parts):
         c_lo, c_hi = _part_chunks(p, n_parts, n_chunks)
-        cf = np.empty((_N_WCOEF, W))
+        cf, rw, sc, U, UN = _lane_buffers(_N_WCOEF)
         X = np.empty((4, W))
         Q = np.empty((8, W))
         XN = np.empty((4, W))
         QN = np.empty((8, W))
-        U = np.empty(W)
-        UN = np.empty(W)
         acc = np.empty(W)
-        rw = np.empty(W, dtype=np.intp)
-        sc = np.empty(W)
         for c in range(c_lo, c_hi):
             b0 = c * W
             nv = min(W, B - b0)
