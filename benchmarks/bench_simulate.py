@@ -13,17 +13,17 @@ The last line is ``sims_per_s_per_core=<float> ratio_vs_lsim=<float>``.
 from __future__ import annotations
 
 import argparse
-import statistics
 import time
 from collections.abc import Callable
 
 import numba
 import numpy as np
-import scipy.signal
+from _common import best_and_median  # also puts the repository root on sys.path
 from numpy.typing import ArrayLike, NDArray
 
 from app.engine.quarter_car import OUTPUTS, PAPER_NOMINAL, QuarterCarParams
 from app.engine.simulate import simulate
+from tests.factories import lsim_outputs
 
 DT = 1e-3  # [s]
 DURATION = 10.0  # [s]
@@ -56,23 +56,11 @@ def paper_batch(B: int, seed: int) -> tuple[QuarterCarParams, NDArray[np.float64
     return QuarterCarParams.from_values(**kw), np.sqrt(g0 / G0_REF)
 
 
-def best_and_median(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), statistics.median(times)
-
-
 def lsim_extremes(
     params: QuarterCarParams, b: int, u: NDArray[np.float64], dt: float
 ) -> NDArray[np.float64]:
     """(2, 4) max and min of the four outputs of variant ``b`` by scipy.signal.lsim."""
-    A, Bu, C, D = params.state_space()
-    sys = scipy.signal.StateSpace(A[b], Bu[b][:, None], C[b], D[b][:, None])
-    t = np.arange(u.size) * dt
-    _, y, _ = scipy.signal.lsim(sys, U=u, T=t, X0=[u[0], u[0], 0.0, 0.0], interp=True)
+    y = lsim_outputs(params, b, u, dt)
     return np.stack([y.max(axis=0), y.min(axis=0)])
 
 

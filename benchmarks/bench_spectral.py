@@ -28,10 +28,10 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from _common import best_and_median
 from threadpoolctl import threadpool_limits
 
 from app.engine.quarter_car import PAPER_NOMINAL, QuarterCarParams
@@ -58,15 +58,6 @@ def paper_values(B: int, seed: int) -> dict[str, Any]:
         "road.velocity": V,
     }
     return values
-
-
-def best_and_median(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), statistics.median(times)
 
 
 def end_to_end(repeats: int) -> tuple[float, float, float]:

@@ -1,4 +1,5 @@
-"""Synthetic but realistic :class:`AnalysisResult` documents for the figure and report tests.
+"""Shared test data: synthetic but realistic :class:`AnalysisResult` documents for the figure
+and report tests, and small specs (the quick preset cut down, edited copies, a design section).
 
 Shaped like the paper case: three triangular inputs (m1, k2, G0) cut at α = 0, 0.5, 1, a 10 s
 history of ~20000 time steps, Monte Carlo and vertex cross-checks inside the fuzzy bounds,
@@ -7,6 +8,12 @@ envelopes with bound points, SOA convergence traces and a class C road.
 
 from __future__ import annotations
 
+import contextlib
+import copy
+import json
+import uuid
+from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -232,15 +239,117 @@ def make_result(
     )
 
 
-def small_job_spec() -> dict[str, Any]:
-    """The quick preset cut down to a ~2 s job (1179 evaluations, 2001 time steps, 5 parts)."""
-    import copy
+# --------------------------------------------------------------------------- specs
 
+DELETE = object()
+"""The value that makes :func:`edited` delete the key instead of setting it."""
+
+
+def edited(base: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
+    """A deep copy of the spec ``base`` with the dotted ``path`` ("model.m1.lower",
+    "design.objectives.0.alpha": list items by index) set to ``value``, or deleted if ``value``
+    is :data:`DELETE`; ``base`` is left as it was."""
+    spec = copy.deepcopy(base)
+    *head, last = path.split(".")
+    node: Any = spec
+    for p in head:
+        node = node[int(p)] if isinstance(node, list) else node[p]
+    if value is DELETE:
+        del node[last]
+    else:
+        node[last] = value
+    return spec
+
+
+def quick_spec(
+    *, duration: float, points: int, max_iterations: int, envelope_pool: int, samples: int
+) -> dict[str, Any]:
+    """The quick preset (a fresh copy) with its budget set: the road ``duration`` [s], the
+    optimizer's ``points`` and ``max_iterations``, the envelope pool and the Monte Carlo
+    ``samples``."""
     from app.contract.presets import load_preset
 
     spec = copy.deepcopy(load_preset("quick"))
-    spec["optimizer"].update({"points": 6, "max_iterations": 10})
-    spec["analysis"]["envelope_pool"] = 16
-    spec["monte_carlo"]["samples"] = 20
-    spec["road"]["duration"] = 2.0
+    spec["road"]["duration"] = duration
+    spec["optimizer"].update(points=points, max_iterations=max_iterations)
+    spec["analysis"]["envelope_pool"] = envelope_pool
+    spec["monte_carlo"]["samples"] = samples
     return spec
+
+
+def write_spec(folder: Path, spec: dict[str, Any]) -> Path:
+    """``spec`` as JSON in ``folder``/spec.json; that file's path."""
+    path = folder / "spec.json"
+    path.write_text(json.dumps(spec))
+    return path
+
+
+def small_job_spec() -> dict[str, Any]:
+    """The quick preset cut down to a ~2 s job (1179 evaluations, 2001 time steps, 5 parts)."""
+    return quick_spec(duration=2.0, points=6, max_iterations=10, envelope_pool=16, samples=20)
+
+
+def c1_design(**design: Any) -> dict[str, Any]:
+    """A spec's ``design`` section: the damping c1 over [300, 6000] N·s/m minimising the α = 0
+    worst case (upper bound) of the spectral RMS sprung-mass acceleration [m/s²], by SOA;
+    ``design`` replaces or adds keys (budget, population, constraints, objectives, …), copied."""
+    section: dict[str, Any] = {
+        "variables": {"model.c1": [300.0, 6000.0]},
+        "objectives": [
+            {
+                "output": "acceleration",
+                "statistic": "rms",
+                "alpha": 0.0,
+                "side": "upper",
+                "sense": "min",
+                "domain": "spectral",
+            }
+        ],
+        "method": "soa",
+    }
+    section.update(copy.deepcopy(design))
+    return section
+
+
+# --------------------------------------------------------------------------- the machine's Redis
+
+MACHINE_REDIS = "redis://127.0.0.1:6379/0"
+
+
+@contextlib.contextmanager
+def machine_redis_prefix() -> Iterator[str]:
+    """A fresh key prefix ("fuzzyride-test-<12 hex>") on the machine's Redis
+    (:data:`MACHINE_REDIS`); every key under it is deleted afterwards. Skips the test when no
+    Redis answers there within 0.5 s."""
+    import pytest
+    import redis
+
+    client = redis.Redis.from_url(MACHINE_REDIS, socket_connect_timeout=0.5)
+    try:
+        client.ping()
+    except redis.exceptions.RedisError:
+        pytest.skip("no Redis on 127.0.0.1:6379")
+    prefix = f"fuzzyride-test-{uuid.uuid4().hex[:12]}"
+    try:
+        yield prefix
+    finally:
+        keys = list(client.scan_iter(match=f"{prefix}:*", count=1000))
+        if keys:
+            client.delete(*keys)
+        client.close()
+
+
+# --------------------------------------------------------------------------- references
+
+
+def lsim_outputs(params: Any, b: int, u: np.ndarray, dt: float) -> np.ndarray:
+    """(N, 4) outputs of variant ``b`` of the :class:`QuarterCarParams` ``params`` by
+    scipy.signal.lsim (first-order hold) on the road samples ``u`` [m] at step ``dt`` [s],
+    from rest on the road (the reference the simulator is tested and benchmarked against)."""
+    import scipy.signal
+
+    A, Bu, C, D = params.state_space()
+    sys = scipy.signal.StateSpace(A[b], Bu[b][:, None], C[b], D[b][:, None])
+    t = np.arange(u.size) * dt
+    _, y, _ = scipy.signal.lsim(sys, U=u, T=t, X0=[u[0], u[0], 0.0, 0.0], interp=True)
+    return np.asarray(y)

@@ -15,18 +15,7 @@ import pytest
 from fastapi.testclient import TestClient
 from pydantic import BaseModel, SecretStr, TypeAdapter
 
-from app.api import create_app
-from app.api.schemas import (
-    CatalogView,
-    ErrorBody,
-    EstimateView,
-    HealthView,
-    JobPage,
-    JobView,
-    PresetView,
-    ReadyView,
-    RoadClassView,
-)
+from app.api import create_app, schemas
 from app.contract.presets import load_preset
 from app.contract.results import AnalysisResult
 from app.contract.spec import parse_spec
@@ -36,15 +25,15 @@ MODELS: dict[str, type[BaseModel]] = {
     m.__name__: m
     for m in (
         AnalysisResult,
-        CatalogView,
-        ErrorBody,
-        EstimateView,
-        HealthView,
-        JobPage,
-        JobView,
-        PresetView,
-        ReadyView,
-        RoadClassView,
+        schemas.CatalogView,
+        schemas.ErrorBody,
+        schemas.EstimateView,
+        schemas.HealthView,
+        schemas.JobPage,
+        schemas.JobView,
+        schemas.PresetView,
+        schemas.ReadyView,
+        schemas.RoadClassView,
     )
 }
 REF = "#/components/schemas/"
@@ -166,7 +155,7 @@ def test_every_route_has_a_success_example_that_its_model_accepts(doc: dict[str,
 def test_error_examples_are_error_bodies_with_field_messages(doc: dict[str, Any]) -> None:
     submit = doc["paths"]["/api/v1/analyses"]["post"]["responses"]["422"]
     (example,) = _examples(submit["content"]["application/json"])
-    body = ErrorBody.model_validate(example)
+    body = schemas.ErrorBody.model_validate(example)
     assert isinstance(body.detail, list) and body.detail[0].field == "model.m1"
     # the message is the one the validator gives for that spec
     bad = load_preset("quick")

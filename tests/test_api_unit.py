@@ -8,12 +8,10 @@ Redis does not answer. The integration tests (tests/integration) run the real wo
 from __future__ import annotations
 
 import json
-import uuid
 from collections.abc import Iterator
 from typing import Any
 
 import pytest
-import redis
 from fastapi.testclient import TestClient
 from pydantic import ValidationError
 
@@ -23,23 +21,16 @@ from app.jobs.model import Job, JobStatus
 from app.jobs.redis_store import job_fields, job_from_fields
 from app.jobs.runner import describe_error
 from app.settings import Settings
+from tests.factories import MACHINE_REDIS, machine_redis_prefix
 from tests.factories import small_job_spec as small_spec
 
-LOCAL_REDIS = "redis://127.0.0.1:6379/0"
+LOCAL_REDIS = MACHINE_REDIS
 
 
 @pytest.fixture(scope="module")
 def prefix() -> Iterator[str]:
-    client = redis.Redis.from_url(LOCAL_REDIS, socket_connect_timeout=0.5)
-    try:
-        client.ping()
-    except redis.exceptions.RedisError:
-        pytest.skip("no Redis on 127.0.0.1:6379")
-    name = f"fuzzyride-test-{uuid.uuid4().hex[:12]}"
-    yield name
-    keys = list(client.scan_iter(match=f"{name}:*", count=1000))
-    if keys:
-        client.delete(*keys)
+    with machine_redis_prefix() as name:
+        yield name
 
 
 @pytest.fixture(scope="module")

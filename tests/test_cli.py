@@ -13,23 +13,12 @@ import pytest
 
 from app.cli import main
 from app.contract.presets import load_preset, preset_text
+from tests.factories import quick_spec, write_spec
 
 
-def small_spec(tmp_path: Path, **edits: object) -> Path:
-    data = load_preset("quick")
-    data["road"]["duration"] = 1.0
-    data["optimizer"].update(points=4, max_iterations=3)
-    data["analysis"]["envelope_pool"] = 8
-    data["monte_carlo"]["samples"] = 8
-    for path, value in edits.items():
-        *head, last = path.split("__")
-        node = data
-        for p in head:
-            node = node[p]
-        node[last] = value
-    f = tmp_path / "spec.json"
-    f.write_text(json.dumps(data))
-    return f
+def small_spec(tmp_path: Path) -> Path:
+    data = quick_spec(duration=1.0, points=4, max_iterations=3, envelope_pool=8, samples=8)
+    return write_spec(tmp_path, data)
 
 
 def test_preset_prints_the_paper_case_verbatim(capsys: pytest.CaptureFixture[str]) -> None:

@@ -26,6 +26,7 @@ from app.engine.design import (
     optimize_design,
     pareto_indices,
 )
+from tests.factories import c1_design
 
 G0, N0, V = 1e-4, 0.1, 20.0
 Q = 2 * math.pi**2 * G0 * N0**2 * V
@@ -35,27 +36,19 @@ M2 = (35.0, 40.0, 45.0)
 K2 = (160000.0, 180000.0, 200000.0)
 
 
+#: Two objectives that trade off above the optimal damping: the RMS acceleration and working space.
+TWO_OBJECTIVES = [
+    {"output": "acceleration", "statistic": "rms", "domain": "spectral"},
+    {"output": "working_space", "statistic": "rms", "domain": "spectral"},
+]
+
+
 def tri(lo: float, peak: float, hi: float) -> dict[str, Any]:
     return {"type": "triangular", "lower": lo, "peak": peak, "upper": hi}
 
 
 def design_doc(**design: Any) -> dict[str, Any]:
-    base: dict[str, Any] = {
-        "variables": {"model.c1": [300.0, 6000.0]},
-        "objectives": [
-            {
-                "output": "acceleration",
-                "statistic": "rms",
-                "alpha": 0.0,
-                "side": "upper",
-                "sense": "min",
-                "domain": "spectral",
-            }
-        ],
-        "method": "soa",
-        "budget": {"designs": 200},
-    }
-    base.update(design)
+    base = c1_design(**{"budget": {"designs": 200}, **design})
     return {
         "name": "design-test",
         "model": {"m1": tri(*M1), "m2": tri(*M2), "k1": K1, "c1": 1000.0, "k2": tri(*K2)},
@@ -212,10 +205,7 @@ def test_pareto_filter_brute_force() -> None:
 def test_two_objectives_give_a_front() -> None:
     doc = design_doc(
         budget={"designs": 40},
-        objectives=[
-            {"output": "acceleration", "statistic": "rms", "domain": "spectral"},
-            {"output": "working_space", "statistic": "rms", "domain": "spectral"},
-        ],
+        objectives=TWO_OBJECTIVES,
     )
     spec = parse_spec(doc)
     outcome, _ = run_design(spec)
@@ -314,10 +304,7 @@ def test_design_figures_two_objectives_show_the_front() -> None:
 
     doc = design_doc(
         budget={"designs": 20},
-        objectives=[
-            {"output": "acceleration", "statistic": "rms", "domain": "spectral"},
-            {"output": "working_space", "statistic": "rms", "domain": "spectral"},
-        ],
+        objectives=TWO_OBJECTIVES,
     )
     result = _spectral_result(doc)
     assert {"design", "design-pareto"} <= set(figure_names(result))

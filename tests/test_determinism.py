@@ -8,17 +8,12 @@ import subprocess
 import sys
 from pathlib import Path
 
-from app.contract.presets import load_preset
+from tests.factories import quick_spec, write_spec
 
 
 def test_result_is_identical_across_blas_thread_counts(tmp_path: Path) -> None:
-    data = load_preset("quick")
-    data["road"]["duration"] = 1.0
-    data["optimizer"].update(points=4, max_iterations=4)
-    data["analysis"]["envelope_pool"] = 8
-    data["monte_carlo"]["samples"] = 8
-    spec = tmp_path / "spec.json"
-    spec.write_text(json.dumps(data))
+    data = quick_spec(duration=1.0, points=4, max_iterations=4, envelope_pool=8, samples=8)
+    spec = write_spec(tmp_path, data)
     docs = []
     for threads in ("1", "2"):
         env = {**os.environ, "OPENBLAS_NUM_THREADS": threads, "OMP_NUM_THREADS": threads}

@@ -24,11 +24,7 @@ from app.rendering.figures import (
     figure_title,
 )
 from app.rendering.report import render_report, write_report
-
-try:  # tests/ is not a package: under plain `pytest`, tests/ itself is on sys.path
-    from factories import N_STEPS, make_result
-except ImportError:  # pragma: no cover - tests/ made a package
-    from tests.factories import N_STEPS, make_result
+from tests.factories import N_STEPS, make_result
 
 EVIL = "<script>alert(1)</script>"
 

@@ -23,7 +23,7 @@ from app.contract.presets import PRESETS, load_preset
 from app.contract.results import AnalysisResult
 from app.contract.spec import Spec, format_errors, parse_spec, with_overrides
 from app.settings import Settings
-from tests.factories import make_result
+from tests.factories import MACHINE_REDIS, machine_redis_prefix, make_result
 
 
 def paper() -> Spec:
@@ -234,28 +234,15 @@ def test_the_report_says_beyond_class_h() -> None:
 def test_a_submitted_job_carries_the_warnings() -> None:
     """Stored with the job at submission (the machine's Redis under a prefix of our own, as in
     tests/test_api_unit.py; no worker runs, so the job stays queued)."""
-    import uuid
-
-    import redis
-
-    url = "redis://127.0.0.1:6379/0"
-    store = redis.Redis.from_url(url, socket_connect_timeout=0.5)
-    try:
-        store.ping()
-    except redis.exceptions.RedisError:
-        pytest.skip("no Redis on 127.0.0.1:6379")
-    prefix = f"fuzzyride-test-{uuid.uuid4().hex[:12]}"
-    try:
-        with TestClient(create_app(Settings(redis_url=url, key_prefix=prefix))) as c:
-            bad = load_preset("quick")
-            bad["model"]["k2"] = 150.0
-            r = c.post("/api/v1/analyses", json=bad)
-            assert r.status_code == 202
-            job = c.get(f"/api/v1/analyses/{r.json()['id']}").json()
-            assert job["warnings"] == plausibility_messages(parse_spec(bad))
-            assert "did you mean 150e3" in job["warnings"][0]
-            c.delete(f"/api/v1/analyses/{job['id']}")
-    finally:
-        keys = list(store.scan_iter(match=f"{prefix}:*", count=1000))
-        if keys:
-            store.delete(*keys)
+    with (
+        machine_redis_prefix() as prefix,
+        TestClient(create_app(Settings(redis_url=MACHINE_REDIS, key_prefix=prefix))) as c,
+    ):
+        bad = load_preset("quick")
+        bad["model"]["k2"] = 150.0
+        r = c.post("/api/v1/analyses", json=bad)
+        assert r.status_code == 202
+        job = c.get(f"/api/v1/analyses/{r.json()['id']}").json()
+        assert job["warnings"] == plausibility_messages(parse_spec(bad))
+        assert "did you mean 150e3" in job["warnings"][0]
+        c.delete(f"/api/v1/analyses/{job['id']}")

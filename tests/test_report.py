@@ -28,11 +28,7 @@ from app.rendering.report import (
     render_report,
     report_sections,
 )
-
-try:  # tests/ is not a package: under plain `pytest`, tests/ itself is on sys.path
-    from factories import make_result
-except ImportError:  # pragma: no cover - tests/ made a package
-    from tests.factories import make_result
+from tests.factories import make_result
 
 CHROMIUM = Path("/usr/bin/chromium")
 

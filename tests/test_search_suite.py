@@ -38,6 +38,16 @@ def grid_cut(f, lo: np.ndarray, hi: np.ndarray, n: int = 1201) -> tuple[float, f
     return float(v.min()), float(v.max())
 
 
+def box_ref(f, x: FuzzyNumber, y: FuzzyNumber, alpha: float, n: int = 1201) -> tuple[float, float]:
+    """[min, max] of ``f(x, y)`` over the α-cut box of ``x`` and ``y``: the value itself where the
+    cut of ``x`` is a point (α = 1 of a triangle), else :func:`grid_cut` on an ``n``² grid."""
+    cx, cy = x.cut(alpha), y.cut(alpha)
+    if cx[0] == cx[1]:
+        v = float(f(np.array(cx[0]), np.array(cy[0])))
+        return v, v
+    return grid_cut(f, np.array([cx[0], cy[0]]), np.array([cx[1], cy[1]]), n)
+
+
 def check(result, name, refs, budget=PAPER_BUDGET) -> None:
     for b in result.bounds[name]:
         lo_ref, hi_ref = refs[b.alpha]
@@ -58,15 +68,7 @@ def bumps_model(batch):
 
 def bumps_refs() -> dict[float, tuple[float, float]]:
     inputs = bumps_inputs()
-    out = {}
-    for a in LEVELS:
-        cx, cy = inputs["x"].cut(a), inputs["y"].cut(a)
-        if cx[0] == cx[1]:
-            v = float(bumps(np.array(cx[0]), np.array(cy[0])))
-            out[a] = (v, v)
-        else:
-            out[a] = grid_cut(bumps, np.array([cx[0], cy[0]]), np.array([cx[1], cy[1]]))
-    return out
+    return {a: box_ref(bumps, inputs["x"], inputs["y"], a) for a in LEVELS}
 
 
 def test_paper_soa_warm_started_misses_the_edge_maximum() -> None:
@@ -144,14 +146,7 @@ def test_optimum_on_an_edge(seed: int) -> None:
     def f(x, y):
         return -((x - 2.0) ** 2) - (y - 0.5) ** 2 + 0.2 * np.sin(7.0 * y)
 
-    refs = {}
-    for a in LEVELS:
-        cx, cy = inputs["x"].cut(a), inputs["y"].cut(a)
-        if cx[0] == cx[1]:
-            v = float(f(cx[0], cy[0]))
-            refs[a] = (v, v)
-        else:
-            refs[a] = grid_cut(f, np.array([cx[0], cy[0]]), np.array([cx[1], cy[1]]), 2001)
+    refs = {a: box_ref(f, inputs["x"], inputs["y"], a, 2001) for a in LEVELS}
     check(res, "f", refs)
 
 
@@ -177,12 +172,10 @@ def test_resonance_where_the_vertices_fail(seed: int) -> None:
     peak = 1.0 / (2 * zeta * np.sqrt(1 - zeta**2))
     refs = {}
     for a in LEVELS:
-        cm, ck = inputs["m"].cut(a), inputs["k"].cut(a)
-        if cm[0] == cm[1]:
-            v = float(resonance_peak(np.array(cm[0]), np.array(ck[0])))
-            refs[a] = (v, v)
+        lo, hi = box_ref(resonance_peak, inputs["m"], inputs["k"], a)
+        if lo == hi:  # a point: the α = 1 cut
+            refs[a] = (lo, hi)
             continue
-        lo, _ = grid_cut(resonance_peak, np.array([cm[0], ck[0]]), np.array([cm[1], ck[1]]))
         refs[a] = (lo, peak)
         vertex_hi = res.bounds["a"][LEVELS.index(a)].cross_checks["vertex"][1]
         assert peak - vertex_hi > 0.1 * (peak - lo)  # the vertex method fails here

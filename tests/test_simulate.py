@@ -9,7 +9,6 @@ from typing import Any
 import numba
 import numpy as np
 import pytest
-import scipy.signal
 from numpy.typing import NDArray
 
 from app.engine.quarter_car import (
@@ -26,6 +25,7 @@ from app.engine.simulate import (
     merge_results,
     simulate,
 )
+from tests.factories import lsim_outputs
 
 PAPER_CLOSED_FORM_V = 20.0  # vehicle speed [m/s]
 N0 = 0.1  # reference wave number [cycle/m]
@@ -68,17 +68,6 @@ def bumpy_road(rng: np.random.Generator, R: int, N: int, dt: float) -> NDArray[n
         bump = 0.03 * np.exp(-(((t - t[-1] / 2) / 0.05) ** 2))
         rows.append(0.05 + smooth + sines + bump)
     return np.asarray(rows)
-
-
-def lsim_outputs(
-    params: QuarterCarParams, b: int, u: NDArray[np.float64], dt: float
-) -> NDArray[np.float64]:
-    """(N, 4) outputs of scipy.signal.lsim (FOH) for variant b on road samples u."""
-    A, Bu, C, D = params.state_space()
-    sys = scipy.signal.StateSpace(A[b], Bu[b][:, None], C[b], D[b][:, None])
-    t = np.arange(u.size) * dt
-    _, y, _ = scipy.signal.lsim(sys, U=u, T=t, X0=[u[0], u[0], 0.0, 0.0], interp=True)
-    return np.asarray(y)
 
 
 # --------------------------------------------------------------------------- model

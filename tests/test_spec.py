@@ -13,6 +13,8 @@ from pydantic import ValidationError
 
 from app.contract.presets import PRESETS, load_preset, preset_text
 from app.contract.spec import Limits, Spec, estimate_cost, format_errors, parse_spec, with_overrides
+from tests.factories import DELETE
+from tests.factories import edited as edited_copy
 
 PAPER = load_preset("paper")
 
@@ -24,19 +26,8 @@ def errors_of(data: Any, **kw: Any) -> dict[str, str]:
 
 
 def edited(path: str, value: Any) -> dict[str, Any]:
-    data = copy.deepcopy(PAPER)
-    *head, last = path.split(".")
-    node = data
-    for p in head:
-        node = node[int(p)] if isinstance(node, list) else node[p]
-    if value is DELETE:
-        del node[last]
-    else:
-        node[last] = value
-    return data
-
-
-DELETE = object()
+    """The paper preset with ``path`` set to ``value`` (or deleted: :data:`DELETE`)."""
+    return edited_copy(PAPER, path, value)
 
 
 def test_paper_preset_is_table_1() -> None:

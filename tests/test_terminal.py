@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import fcntl
 import io
-import json
 import os
 import pty
 import re
@@ -21,7 +20,7 @@ from pathlib import Path
 import pytest
 
 from app.cli import EtaEstimator, RunProgress, compact_stage
-from app.contract.presets import load_preset
+from tests.factories import quick_spec, write_spec
 
 ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
 
@@ -63,14 +62,8 @@ def run_in_pty(argv: list[str], columns: int, timeout: float = 600.0) -> tuple[i
 
 
 def small_spec(tmp_path: Path) -> Path:
-    data = load_preset("quick")
-    data["road"]["duration"] = 2.0
-    data["optimizer"].update(points=6, max_iterations=30)
-    data["analysis"]["envelope_pool"] = 16
-    data["monte_carlo"]["samples"] = 16
-    f = tmp_path / "spec.json"
-    f.write_text(json.dumps(data))
-    return f
+    data = quick_spec(duration=2.0, points=6, max_iterations=30, envelope_pool=16, samples=16)
+    return write_spec(tmp_path, data)
 
 
 def test_the_run_bar_fits_an_80_column_terminal(tmp_path: Path) -> None:
