@@ -5,7 +5,10 @@ import assert from "node:assert/strict";
 import { test } from "node:test";
 
 import { createCatalog } from "../js/catalog.js";
-import { addLimit, COMFORT_CLASSES, presetLimit } from "../js/editor/limits.js";
+import { OBJECTIVE_STATISTICS } from "../js/editor/design.js";
+import {
+  addLimit, COMFORT_CLASSES, LIMIT_STATISTICS, presetLimit, STATISTIC_LABELS, statisticOptions,
+} from "../js/editor/limits.js";
 import { limitBadgeText } from "../js/limits.js";
 
 test("presets: lift-off, bump stop at the stroke, the ISO 2631 comfort classes", () => {
@@ -19,6 +22,21 @@ test("presets: lift-off, bump stop at the stroke, the ISO 2631 comfort classes",
   assert.equal(comfort.output, "acceleration");
   assert.equal(comfort.statistic, "weighted_rms");
   assert.equal(comfort.upper, 1.6);
+});
+
+test("statistic options: the limits' and the objectives' lists in their order, each labelled", () => {
+  assert.deepEqual(statisticOptions(["rms", "min"]), [
+    { value: "rms", label: "RMS" },
+    { value: "min", label: "min over the history" },
+  ]);
+  assert.deepEqual(LIMIT_STATISTICS.map((o) => o.value),
+    ["max", "min", "abs_max", "rms", "weighted_rms", "expected_peak", "dlc"]);
+  assert.deepEqual(OBJECTIVE_STATISTICS.map((o) => o.value),
+    ["rms", "weighted_rms", "max", "abs_max", "expected_peak", "dlc"]);
+  for (const o of [...LIMIT_STATISTICS, ...OBJECTIVE_STATISTICS]) {
+    assert.equal(o.label, STATISTIC_LABELS[o.value]);
+    assert.equal(typeof o.label, "string", o.value);
+  }
 });
 
 test("adding a limit adds its output to a listed outputs", () => {

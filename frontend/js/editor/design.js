@@ -8,19 +8,14 @@ import { clear, h } from "../dom.js";
 import { catalog } from "../catalog.js";
 import { parseNumber } from "../spec.js";
 import { section, selectField, textField } from "./fields.js";
+import { statisticOptions } from "./limits.js";
 
 export const DESIGN_METHODS = [
   { value: "soa", label: "SOA: spiral search on the feasibility-ranked score (converges)" },
   { value: "sobol", label: "Sobol: space-filling points (a picture of the design space)" },
 ];
-export const OBJECTIVE_STATISTICS = [
-  { value: "rms", label: "RMS" },
-  { value: "weighted_rms", label: "ISO 2631-1 weighted RMS (acceleration)" },
-  { value: "max", label: "max over the history" },
-  { value: "abs_max", label: "largest |value| over the history" },
-  { value: "expected_peak", label: "expected peak (spectral)" },
-  { value: "dlc", label: "dynamic load coefficient (spectral)" },
-];
+export const OBJECTIVE_STATISTICS = statisticOptions(
+  ["rms", "weighted_rms", "max", "abs_max", "expected_peak", "dlc"]);
 
 /** Paths of the catalog parameters that may be designed: crisp numbers in the spec (pure). */
 export function designableParameters(spec, parameters) {

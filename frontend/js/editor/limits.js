@@ -8,15 +8,24 @@ import { clear, h } from "../dom.js";
 import { catalog } from "../catalog.js";
 import { textField, selectField, section } from "./fields.js";
 
-export const LIMIT_STATISTICS = [
-  { value: "max", label: "max over the history" },
-  { value: "min", label: "min over the history" },
-  { value: "abs_max", label: "largest |value| over the history" },
-  { value: "rms", label: "RMS" },
-  { value: "weighted_rms", label: "ISO 2631-1 weighted RMS (acceleration)" },
-  { value: "expected_peak", label: "expected peak (spectral)" },
-  { value: "dlc", label: "dynamic load coefficient (spectral)" },
-];
+/** The editor's labels of the statistics that a limit or a design objective may bound. */
+export const STATISTIC_LABELS = {
+  max: "max over the history",
+  min: "min over the history",
+  abs_max: "largest |value| over the history",
+  rms: "RMS",
+  weighted_rms: "ISO 2631-1 weighted RMS (acceleration)",
+  expected_peak: "expected peak (spectral)",
+  dlc: "dynamic load coefficient (spectral)",
+};
+
+/** Select options [{value, label}] of the named statistics, in that order (pure). */
+export function statisticOptions(names) {
+  return names.map((value) => ({ value, label: STATISTIC_LABELS[value] }));
+}
+
+export const LIMIT_STATISTICS = statisticOptions(
+  ["max", "min", "abs_max", "rms", "weighted_rms", "expected_peak", "dlc"]);
 
 /** The ISO 2631-1 Annex C comfort classes: the upper end of each class [m/s²]. */
 export const COMFORT_CLASSES = [
