@@ -25,23 +25,15 @@ from __future__ import annotations
 import argparse
 import copy
 import os
-import socket
-import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import _common  # noqa: F401 - puts the repository root on sys.path (for tests.*)
 
-from app.contract.presets import load_preset  # noqa: E402
-from tests.integration.support import (  # noqa: E402
-    LiveAPI,
-    RedisServer,
-    WorkerProcess,
-    api_settings,
-)
+from app.contract.presets import load_preset
+from tests.integration.support import LiveAPI, local_service
 
 
 def bench_spec(designs: int, population: int = 10) -> dict[str, Any]:
@@ -104,24 +96,9 @@ def _run_job(api: LiveAPI, spec: dict[str, Any], timeout: float = 900.0) -> tupl
 
 def measure(n_workers: int, designs: int, folder: Path) -> tuple[float, Any]:
     """Wall time of the design job on ``n_workers`` workers, and its design section."""
-    redis = RedisServer(folder / f"redis-{n_workers}").start()
-    workers: list[WorkerProcess] = []
-    api: LiveAPI | None = None
-    try:
-        for k in range(n_workers):
-            name = f"bench{k}-{n_workers}@{socket.gethostname()}"
-            workers.append(WorkerProcess(redis.url, folder / f"w{k}-{n_workers}.log", name))
-        for w in workers:
-            w.start()
-        api = LiveAPI(api_settings(redis.url)).start()
-        _run_job(api, bench_spec(2 * n_workers, population=2 * n_workers))  # warm-up
-        return _run_job(api, bench_spec(designs))
-    finally:
-        if api is not None:
-            api.stop()
-        for w in workers:
-            w.stop()
-        redis.stop()
+    with local_service(folder / f"{n_workers}-workers", n_workers, f"bench-{n_workers}-") as svc:
+        _run_job(svc.api, bench_spec(2 * n_workers, population=2 * n_workers))  # warm-up
+        return _run_job(svc.api, bench_spec(designs))
 
 
 def main() -> None:

@@ -33,7 +33,6 @@ import os
 import random
 import shutil
 import signal
-import socket
 import statistics
 import subprocess
 import sys
@@ -49,19 +48,7 @@ sys.path.insert(0, str(ROOT))
 
 from app.cli.service import redis_server_binary  # noqa: E402
 from app.contract.presets import load_preset  # noqa: E402
-
-ONE_THREAD = {
-    "OMP_NUM_THREADS": "1",
-    "OPENBLAS_NUM_THREADS": "1",
-    "MKL_NUM_THREADS": "1",
-    "NUMBA_NUM_THREADS": "1",
-}
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+from tests.integration.support import ONE_THREAD, free_port  # noqa: E402
 
 
 def small_spec(i: int) -> dict[str, Any]:

@@ -13,7 +13,7 @@ from typing import Any
 
 import pytest
 
-from .support import LiveAPI, RedisServer, Service, WorkerProcess, api_settings
+from .support import LiveAPI, OwnService, RedisServer, Service, WorkerProcess, api_settings
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
@@ -65,6 +65,16 @@ def start_api() -> Iterator[Callable[..., LiveAPI]]:
     yield start
     for api in started:
         api.stop()
+
+
+@pytest.fixture
+def own_service(
+    own_redis: RedisServer,
+    start_worker: Callable[..., WorkerProcess],
+    start_api: Callable[..., LiveAPI],
+) -> OwnService:
+    """The test's own Redis, and the workers and APIs it starts there (stopped after it)."""
+    return OwnService(own_redis, start_worker, start_api)
 
 
 @pytest.fixture(scope="session")

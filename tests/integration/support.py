@@ -7,6 +7,7 @@ by them; the machine's own Redis (127.0.0.1:6379) is never touched.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import os
 import shutil
@@ -15,24 +16,26 @@ import socket
 import subprocess
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import httpx
 import redis
 
 from app.contract.presets import load_preset
 from app.settings import Settings
+from tests.factories import small_job_spec
 
 ROOT = Path(__file__).resolve().parents[2]
 
-_THREADS = {
+ONE_THREAD = {
     "OMP_NUM_THREADS": "1",
     "OPENBLAS_NUM_THREADS": "1",
     "MKL_NUM_THREADS": "1",
     "NUMBA_NUM_THREADS": "1",
 }
+"""The environment that keeps a service process's BLAS and numba to one thread each."""
 
 
 def free_port() -> int:
@@ -59,17 +62,28 @@ def wait_for(
     raise AssertionError(f"timed out after {timeout:g} s waiting for {what or predicate}: {last!r}")
 
 
+def wait_ok(
+    request: Callable[[], httpx.Response], timeout: float, interval: float = 0.2, what: str = ""
+) -> None:
+    """Poll ``request`` until it answers 200; a connection error (the server not up, or Redis
+    away behind it) counts as not yet. Fails after ``timeout`` seconds."""
+
+    def ok() -> bool:
+        try:
+            return request().status_code == 200
+        except httpx.HTTPError:
+            return False
+
+    wait_for(ok, timeout, interval=interval, what=what)
+
+
 # --------------------------------------------------------------------------- specs
 
 
 def small_spec(name: str = "small") -> dict[str, Any]:
     """The quick preset with its budget cut further: about a second of work."""
-    spec = copy.deepcopy(load_preset("quick"))
+    spec = small_job_spec()
     spec["name"] = name
-    spec["optimizer"].update({"points": 6, "max_iterations": 10})
-    spec["analysis"]["envelope_pool"] = 16
-    spec["monte_carlo"]["samples"] = 20
-    spec["road"]["duration"] = 2.0
     return spec
 
 
@@ -162,7 +176,7 @@ def service_env(redis_url: str, **overrides: Any) -> dict[str, str]:
     for key in list(env):
         if key.startswith("FUZZYRIDE_"):
             del env[key]
-    env.update(_THREADS)
+    env.update(ONE_THREAD)
     env["FUZZYRIDE_REDIS_URL"] = redis_url
     env["FUZZYRIDE_UNACKED_RESTORE_INTERVAL_S"] = "1"
     env["PYTHONUNBUFFERED"] = "1"
@@ -280,6 +294,40 @@ class LiveAPI:
         kw.setdefault("timeout", 30.0)
         return httpx.Client(base_url=self.url, **kw)
 
+    def submit(self, spec: dict[str, Any]) -> str:
+        """POST the spec (asserting 202 Accepted); the new job's id."""
+        with self.client() as http:
+            r = http.post("/api/v1/analyses", json=spec)
+            assert r.status_code == 202, r.text
+            job_id: str = r.json()["id"]
+            return job_id
+
+    def job(self, job_id: str) -> dict[str, Any]:
+        """The job's document (GET /api/v1/analyses/ID), whatever the status code."""
+        with self.client() as http:
+            doc: dict[str, Any] = http.get(f"/api/v1/analyses/{job_id}").json()
+            return doc
+
+    def result(self, job_id: str) -> dict[str, Any]:
+        """The job's result document (asserting 200)."""
+        with self.client() as http:
+            r = http.get(f"/api/v1/analyses/{job_id}/result")
+            assert r.status_code == 200, r.text
+            doc: dict[str, Any] = r.json()
+            return doc
+
+    def wait_finished(
+        self, job_id: str, timeout: float, interval: float = 0.05, what: str = ""
+    ) -> dict[str, Any]:
+        """The job's document once it has succeeded or failed; fails after ``timeout`` s."""
+        doc: dict[str, Any] = wait_for(
+            lambda: (d := self.job(job_id))["status"] in ("succeeded", "failed") and d,
+            timeout,
+            interval=interval,
+            what=what or f"job {job_id} to finish",
+        )
+        return doc
+
 
 def job_hash(server: RedisServer, job_id: str, prefix: str = "fuzzyride") -> dict[str, str]:
     """The job's hash as Redis holds it (fields the API does not show, e.g. result_writes)."""
@@ -292,6 +340,64 @@ def job_hash(server: RedisServer, job_id: str, prefix: str = "fuzzyride") -> dic
 
 def api_settings(redis_url: str, **kw: Any) -> Settings:
     return Settings(redis_url=redis_url, **kw)
+
+
+class OwnService:
+    """A test's own Redis (that it may stop, kill and start again) with the workers and APIs the
+    test starts on it; the fixtures stop them all after the test (``own_service``)."""
+
+    def __init__(
+        self,
+        redis_server: RedisServer,
+        start_worker: Callable[..., WorkerProcess],
+        start_api: Callable[..., LiveAPI],
+    ) -> None:
+        self.redis = redis_server
+        self._start_worker = start_worker
+        self._start_api = start_api
+
+    def worker(self, name: str = "w", concurrency: int = 1, **env: Any) -> WorkerProcess:
+        """A started worker on our Redis; ``env`` are its settings (FUZZYRIDE_<KEY>)."""
+        return self._start_worker(self.redis.url, name, concurrency, **env)
+
+    def api(self, **settings: Any) -> LiveAPI:
+        """A started API on our Redis with these :class:`Settings` fields."""
+        return self._start_api(self.redis.url, **settings)
+
+
+class LocalService(NamedTuple):
+    """What :func:`local_service` started."""
+
+    redis: RedisServer
+    workers: list[WorkerProcess]
+    api: LiveAPI
+
+
+@contextlib.contextmanager
+def local_service(
+    folder: Path, workers: int, name: str, api: dict[str, Any] | None = None, **worker_env: Any
+) -> Iterator[LocalService]:
+    """A whole service of our own: a Redis in ``folder``/redis, ``workers`` started worker
+    processes (one pool process each, named "{name}{k}@host", logs in ``folder``) with the
+    settings ``worker_env``, and the API with the :class:`Settings` fields ``api``. All are
+    stopped on leaving (the API, the workers, then Redis), also after an error."""
+    server = RedisServer(folder / "redis").start()
+    started: list[WorkerProcess] = []
+    live: LiveAPI | None = None
+    try:
+        host = socket.gethostname()
+        for k in range(workers):
+            log = folder / f"{name}{k}.log"
+            started.append(WorkerProcess(server.url, log, f"{name}{k}@{host}", **worker_env))
+            started[-1].start()
+        live = LiveAPI(api_settings(server.url, **(api or {}))).start()
+        yield LocalService(server, started, live)
+    finally:
+        if live is not None:
+            live.stop()
+        for w in started:
+            w.stop()
+        server.stop()
 
 
 # --------------------------------------------------------------------------- the shared service

@@ -4,14 +4,11 @@ from __future__ import annotations
 
 import signal
 import time
-from collections.abc import Callable
-from typing import Any
 
 import pytest
 
 from .support import (
-    LiveAPI,
-    RedisServer,
+    OwnService,
     Service,
     WorkerProcess,
     long_spec,
@@ -64,17 +61,7 @@ def test_a_queued_job_that_is_cancelled_never_starts(service: Service) -> None:
     assert service.http.post(f"/api/v1/analyses/{blocker['id']}/cancel").status_code == 409
 
 
-def _job(api: LiveAPI, job_id: str) -> dict[str, Any]:
-    with api.client() as http:
-        doc: dict[str, Any] = http.get(f"/api/v1/analyses/{job_id}").json()
-        return doc
-
-
-def test_sigkill_the_worker_mid_job_finishes_on_a_restarted_worker(
-    own_redis: RedisServer,
-    start_worker: Callable[..., WorkerProcess],
-    start_api: Callable[..., LiveAPI],
-) -> None:
+def test_sigkill_the_worker_mid_job_finishes_on_a_restarted_worker(own_service: OwnService) -> None:
     # Short limits so that the lost job comes back quickly: the visibility timeout (after which
     # Redis hands an unacknowledged task to another worker) is still above the hard time limit.
     limits = {
@@ -83,45 +70,31 @@ def test_sigkill_the_worker_mid_job_finishes_on_a_restarted_worker(
         "visibility_timeout_s": 13,
         "split_min_evaluations": 10**9,
     }
-    first = start_worker(own_redis.url, name="doomed", **limits)
-    api = start_api(own_redis.url)
-    with api.client() as http:
-        r = http.post("/api/v1/analyses", json=medium_spec("survivor"))
-        assert r.status_code == 202
-        job_id = r.json()["id"]
-    wait_for(lambda: _job(api, job_id)["status"] == "running", 60, what="running")
-    wait_for(lambda: _job(api, job_id)["progress"] > 0.05, 30, what="progress")
+    first = own_service.worker("doomed", **limits)
+    api = own_service.api()
+    job_id = api.submit(medium_spec("survivor"))
+    wait_for(lambda: api.job(job_id)["status"] == "running", 60, what="running")
+    wait_for(lambda: api.job(job_id)["progress"] > 0.05, 30, what="progress")
     first.kill(signal.SIGKILL)  # the worker and its pool processes, mid-job
-    doc = _job(api, job_id)
+    doc = api.job(job_id)
     assert doc["status"] == "running" and doc["attempts"] == 1 and doc["progress"] < 1.0
-    start_worker(own_redis.url, name="restarted", **limits)
-
-    def finished() -> dict[str, Any] | None:
-        d = _job(api, job_id)
-        return d if d["status"] in ("succeeded", "failed") else None
-
-    doc = wait_for(finished, 90, interval=0.2, what="the job on the restarted worker")
+    own_service.worker("restarted", **limits)
+    doc = api.wait_finished(job_id, 90, 0.2, "the job on the restarted worker")
     assert doc["status"] == "succeeded", doc
     assert doc["attempts"] == 2
-    with api.client() as http:
-        assert http.get(f"/api/v1/analyses/{job_id}/result").status_code == 200
+    api.result(job_id)  # asserts 200: the result is stored
 
 
-def test_a_job_that_keeps_killing_its_worker_fails_for_good(
-    own_redis: RedisServer,
-    start_worker: Callable[..., WorkerProcess],
-    start_api: Callable[..., LiveAPI],
-) -> None:
+def test_a_job_that_keeps_killing_its_worker_fails_for_good(own_service: OwnService) -> None:
     """A pool process lost mid-task puts the task back (reject_on_worker_lost); past
     max_attempts the job fails with a message instead of looping."""
-    w = start_worker(own_redis.url, name="poison", max_attempts=2, split_min_evaluations=10**9)
-    api = start_api(own_redis.url, max_attempts=2)
-    with api.client() as http:
-        job_id = http.post("/api/v1/analyses", json=long_spec("poison")).json()["id"]
+    w = own_service.worker("poison", max_attempts=2, split_min_evaluations=10**9)
+    api = own_service.api(max_attempts=2)
+    job_id = api.submit(long_spec("poison"))
     for attempt in (1, 2):
         wait_for(
             lambda a=attempt: (
-                _job(api, job_id)["attempts"] == a and _job(api, job_id)["status"] == "running"
+                api.job(job_id)["attempts"] == a and api.job(job_id)["status"] == "running"
             ),
             60,
             what=f"attempt {attempt}",
@@ -130,13 +103,12 @@ def test_a_job_that_keeps_killing_its_worker_fails_for_good(
         child = _pool_child(w)
         child_kill(child)
     doc = wait_for(
-        lambda: (d := _job(api, job_id))["status"] == "failed" and d, 60, what="failed for good"
+        lambda: (d := api.job(job_id))["status"] == "failed" and d, 60, what="failed for good"
     )
     assert doc["attempts"] == 2 and "gave up after 2 attempts" in doc["error"]
     # the worker itself survived and takes new work
-    with api.client() as http:
-        nxt = http.post("/api/v1/analyses", json=small_spec("after-poison")).json()["id"]
-    wait_for(lambda: _job(api, nxt)["status"] == "succeeded", 60, what="next job")
+    nxt = api.submit(small_spec("after-poison"))
+    wait_for(lambda: api.job(nxt)["status"] == "succeeded", 60, what="next job")
 
 
 def _pool_child(w: WorkerProcess) -> int:
@@ -155,23 +127,13 @@ def child_kill(pid: int) -> None:
     os.kill(pid, signal.SIGKILL)
 
 
-def test_a_job_past_its_soft_time_limit_fails_with_a_message(
-    own_redis: RedisServer,
-    start_worker: Callable[..., WorkerProcess],
-    start_api: Callable[..., LiveAPI],
-) -> None:
+def test_a_job_past_its_soft_time_limit_fails_with_a_message(own_service: OwnService) -> None:
     limits = {"soft_time_limit_s": 2, "hard_time_limit_s": 6, "visibility_timeout_s": 7}
-    start_worker(own_redis.url, name="limited", split_min_evaluations=10**9, **limits)
-    api = start_api(own_redis.url)
-    with api.client() as http:
-        job_id = http.post("/api/v1/analyses", json=long_spec("too-long")).json()["id"]
-    doc = wait_for(
-        lambda: (d := _job(api, job_id))["status"] in ("failed", "succeeded") and d,
-        60,
-        what="the job to stop at its time limit",
-    )
+    own_service.worker("limited", split_min_evaluations=10**9, **limits)
+    api = own_service.api()
+    job_id = api.submit(long_spec("too-long"))
+    doc = api.wait_finished(job_id, 60, what="the job to stop at its time limit")
     assert doc["status"] == "failed" and doc["attempts"] == 1
     assert "time limit of 2 s" in doc["error"], doc["error"]
-    with api.client() as http:
-        nxt = http.post("/api/v1/analyses", json=small_spec("after-limit")).json()["id"]
-    wait_for(lambda: _job(api, nxt)["status"] == "succeeded", 60, what="the next job")
+    nxt = api.submit(small_spec("after-limit"))
+    wait_for(lambda: api.job(nxt)["status"] == "succeeded", 60, what="the next job")

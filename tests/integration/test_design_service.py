@@ -19,6 +19,7 @@ import pytest
 
 from app.contract.spec import parse_spec
 from app.design import design_section, run_design
+from tests.factories import c1_design
 
 from .support import LiveAPI, RedisServer, Service, WorkerProcess, small_spec, wait_for
 
@@ -56,22 +57,7 @@ def design_spec(designs: int = 24, population: int = 8, name: str = "design") ->
         "analysis": {"modes": ["spectral"]},
         "optimizer": {"method": "robust", "points": 6, "max_iterations": 8},
         "monte_carlo": {"samples": 0},
-        "design": {
-            "variables": {"model.c1": [300.0, 6000.0]},
-            "objectives": [
-                {
-                    "output": "acceleration",
-                    "statistic": "rms",
-                    "alpha": 0.0,
-                    "side": "upper",
-                    "sense": "min",
-                    "domain": "spectral",
-                }
-            ],
-            "method": "soa",
-            "population": population,
-            "budget": {"designs": designs},
-        },
+        "design": c1_design(population=population, budget={"designs": designs}),
     }
 
 

@@ -3,12 +3,14 @@ nothing is queued, and the service stays up."""
 
 from __future__ import annotations
 
-import copy
 import json
 from collections.abc import Callable
 from typing import Any
 
 import pytest
+
+from tests.factories import DELETE
+from tests.factories import edited as edited_copy
 
 from .support import LiveAPI, RedisServer, small_spec
 
@@ -16,19 +18,9 @@ pytestmark = pytest.mark.integration
 
 
 def edited(path: str, value: Any) -> dict[str, Any]:
-    spec = copy.deepcopy(small_spec("malformed"))
-    *head, last = path.split(".")
-    node: Any = spec
-    for p in head:
-        node = node[int(p)] if isinstance(node, list) else node[p]
-    if value is _DELETE:
-        del node[last]
-    else:
-        node[last] = value
-    return spec
+    """The small spec with ``path`` set to ``value`` (or deleted: :data:`DELETE`)."""
+    return edited_copy(small_spec("malformed"), path, value)
 
-
-_DELETE = object()
 
 # (name, body bytes, expected status, a field the error must name or None)
 CASES: list[tuple[str, bytes, int, str | None]] = [
@@ -67,7 +59,7 @@ CASES: list[tuple[str, bytes, int, str | None]] = [
     ),
     ("unknown field", json.dumps(edited("colour", "red")).encode(), 422, "colour"),
     ("unknown nested field", json.dumps(edited("model.mass", 3)).encode(), 422, "model.mass"),
-    ("missing model", json.dumps(edited("model", _DELETE)).encode(), 422, "model"),
+    ("missing model", json.dumps(edited("model", DELETE)).encode(), 422, "model"),
     ("alpha out of range", json.dumps(edited("alpha_levels", [0.0, 1.5])).encode(), 422, None),
     (
         "huge array",

@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import signal
 import time
-from collections.abc import Callable
 from typing import Any
 
 import pytest
@@ -22,9 +21,8 @@ from app.jobs.ports import BUSY, Fence, JobUpdate
 from app.jobs.redis_store import RedisJobStore, make_redis
 
 from .support import (
-    LiveAPI,
+    OwnService,
     RedisServer,
-    WorkerProcess,
     job_hash,
     medium_spec,
     small_spec,
@@ -32,12 +30,6 @@ from .support import (
 )
 
 pytestmark = pytest.mark.integration
-
-
-def _job(api: LiveAPI, job_id: str) -> dict[str, Any]:
-    with api.client() as http:
-        doc: dict[str, Any] = http.get(f"/api/v1/analyses/{job_id}").json()
-        return doc
 
 
 def _bounds(doc: dict[str, Any]) -> dict[str, Any]:
@@ -49,46 +41,28 @@ def _cli_bounds(spec: dict[str, Any]) -> dict[str, Any]:
     return _bounds(run_analysis(parse_spec(spec), workers=1).model_dump(mode="json"))
 
 
-def _result(api: LiveAPI, job_id: str) -> dict[str, Any]:
-    with api.client() as http:
-        r = http.get(f"/api/v1/analyses/{job_id}/result")
-        assert r.status_code == 200, r.text
-        doc: dict[str, Any] = r.json()
-        return doc
-
-
 def test_a_worker_node_killed_mid_job_is_finished_by_another_within_90_s(
-    own_redis: RedisServer,
-    start_worker: Callable[..., WorkerProcess],
-    start_api: Callable[..., LiveAPI],
+    own_service: OwnService,
 ) -> None:
     # The default lease (20 s) and reaper interval (5 s): what a deployment gets.
-    first = start_worker(own_redis.url, name="node-a", split_min_evaluations=10**9)
-    api = start_api(own_redis.url)
+    first = own_service.worker("node-a", split_min_evaluations=10**9)
+    api = own_service.api()
     spec = medium_spec("node-loss")
-    with api.client() as http:
-        r = http.post("/api/v1/analyses", json=spec)
-        assert r.status_code == 202, r.text
-        job_id = r.json()["id"]
-    wait_for(lambda: _job(api, job_id)["status"] == "running", 60, what="running")
-    wait_for(lambda: _job(api, job_id)["progress"] > 0.05, 60, what="progress")
+    job_id = api.submit(spec)
+    wait_for(lambda: api.job(job_id)["status"] == "running", 60, what="running")
+    wait_for(lambda: api.job(job_id)["progress"] > 0.05, 60, what="progress")
     first.kill(signal.SIGKILL)  # the whole process group: main process and pool, mid-job
     t_kill = time.monotonic()
-    doc = _job(api, job_id)
+    doc = api.job(job_id)
     assert doc["status"] == "running" and doc["attempts"] == 1 and doc["progress"] < 1.0
-    start_worker(own_redis.url, name="node-b", split_min_evaluations=10**9)
+    own_service.worker("node-b", split_min_evaluations=10**9)
     t_second = time.monotonic() - t_kill
 
     requeued = wait_for(
-        lambda: (d := _job(api, job_id))["attempts"] >= 2 and d, 90, interval=0.2, what="requeue"
+        lambda: (d := api.job(job_id))["attempts"] >= 2 and d, 90, interval=0.2, what="requeue"
     )
     t_requeued = time.monotonic() - t_kill
-    done = wait_for(
-        lambda: (d := _job(api, job_id))["status"] in ("succeeded", "failed") and d,
-        90 - t_requeued,
-        interval=0.2,
-        what="the job on the second node",
-    )
+    done = api.wait_finished(job_id, 90 - t_requeued, 0.2, "the job on the second node")
     t_done = time.monotonic() - t_kill
     print(
         f"\nnode loss: second worker up {t_second:.1f} s after the kill, job restarted "
@@ -99,44 +73,34 @@ def test_a_worker_node_killed_mid_job_is_finished_by_another_within_90_s(
     assert done["attempts"] == 2
     assert t_done < 90
     assert t_requeued < 60, "a lost job must be picked up again within 60 s"
-    assert job_hash(own_redis, job_id).get("result_writes") == "1"
-    assert _bounds(_result(api, job_id)) == _cli_bounds(spec)
+    assert job_hash(own_service.redis, job_id).get("result_writes") == "1"
+    assert _bounds(api.result(job_id)) == _cli_bounds(spec)
 
 
-def test_a_part_lost_with_its_node_is_run_again_and_merged_once(
-    own_redis: RedisServer,
-    start_worker: Callable[..., WorkerProcess],
-    start_api: Callable[..., LiveAPI],
-) -> None:
+def test_a_part_lost_with_its_node_is_run_again_and_merged_once(own_service: OwnService) -> None:
     fast = {"lease_seconds": 3, "reaper_interval_s": 1, "split_min_evaluations": 0}
-    first = start_worker(own_redis.url, name="parts-a", **fast)
-    api = start_api(own_redis.url, lease_seconds=3, reaper_interval_s=1)
+    first = own_service.worker("parts-a", **fast)
+    api = own_service.api(lease_seconds=3, reaper_interval_s=1)
     spec = medium_spec("split-node-loss")
-    with api.client() as http:
-        job_id = http.post("/api/v1/analyses", json=spec).json()["id"]
+    job_id = api.submit(spec)
     wait_for(
-        lambda: (d := _job(api, job_id))["parts"] > 1 and d["progress"] > 0.02,
+        lambda: (d := api.job(job_id))["parts"] > 1 and d["progress"] > 0.02,
         90,
         what="a part in progress",
     )
     first.kill(signal.SIGKILL)
-    parts_before = own_redis.client().hlen(f"fuzzyride:job:{job_id}:parts")
-    start_worker(own_redis.url, name="parts-b", **fast)
-    done = wait_for(
-        lambda: (d := _job(api, job_id))["status"] in ("succeeded", "failed") and d,
-        120,
-        interval=0.3,
-        what="the split job on the second node",
-    )
+    parts_before = own_service.redis.client().hlen(f"fuzzyride:job:{job_id}:parts")
+    own_service.worker("parts-b", **fast)
+    done = api.wait_finished(job_id, 120, 0.3, "the split job on the second node")
     assert done["status"] == "succeeded", done
     assert done["attempts"] == 2, done  # the lost part ran twice; no slot more
-    raw = job_hash(own_redis, job_id)
+    raw = job_hash(own_service.redis, job_id)
     assert raw.get("result_writes") == "1"
-    counts = own_redis.client().hgetall(f"fuzzyride:job:{job_id}:attempts")
+    counts = own_service.redis.client().hgetall(f"fuzzyride:job:{job_id}:attempts")
     merges = int(counts.get("merge", "0"))
     assert merges == 1, counts  # the merge ran once
     assert parts_before < done["parts"]  # the kill did cut a part short
-    assert _bounds(_result(api, job_id)) == _cli_bounds(spec)
+    assert _bounds(api.result(job_id)) == _cli_bounds(spec)
 
 
 def test_the_redis_store_refuses_a_stale_fence(redis_server: RedisServer) -> None:

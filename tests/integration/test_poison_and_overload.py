@@ -2,107 +2,60 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
-
 import pytest
 
-from .support import LiveAPI, RedisServer, WorkerProcess, long_spec, small_spec, wait_for
+from .support import OwnService, long_spec, small_spec
 
 pytestmark = pytest.mark.integration
 
 
-def _job(api: LiveAPI, job_id: str) -> dict[str, Any]:
-    with api.client() as http:
-        doc: dict[str, Any] = http.get(f"/api/v1/analyses/{job_id}").json()
-        return doc
-
-
-def _submit(api: LiveAPI, spec: dict[str, Any]) -> str:
-    with api.client() as http:
-        r = http.post("/api/v1/analyses", json=spec)
-        assert r.status_code == 202, r.text
-        job_id: str = r.json()["id"]
-        return job_id
-
-
 def test_a_job_that_kills_its_worker_every_time_fails_after_max_attempts(
-    own_redis: RedisServer,
-    start_worker: Callable[..., WorkerProcess],
-    start_api: Callable[..., LiveAPI],
+    own_service: OwnService,
 ) -> None:
     fast = {"lease_seconds": 2, "reaper_interval_s": 0.5, "max_attempts": 3}
-    start_worker(
-        own_redis.url,
-        name="poisoned",
-        concurrency=2,
-        split_min_evaluations=10**9,
-        debug_fault="kill-worker:poison",
-        **fast,
+    own_service.worker(
+        "poisoned", 2, split_min_evaluations=10**9, debug_fault="kill-worker:poison", **fast
     )
-    api = start_api(own_redis.url, **fast)
-    poison = _submit(api, small_spec("poison"))
-    others = [_submit(api, small_spec(f"healthy-{i}")) for i in range(4)]
-    doc = wait_for(
-        lambda: (d := _job(api, poison))["status"] in ("failed", "succeeded") and d,
-        120,
-        interval=0.3,
-        what="the poison job to fail for good",
-    )
+    api = own_service.api(**fast)
+    poison = api.submit(small_spec("poison"))
+    others = [api.submit(small_spec(f"healthy-{i}")) for i in range(4)]
+    doc = api.wait_finished(poison, 120, 0.3, "the poison job to fail for good")
     assert doc["status"] == "failed" and doc["attempts"] == 3, doc
     assert "gave up after 3 attempts" in doc["error"] and "lost every time" in doc["error"]
     for job_id in others:  # the queue kept flowing
-        done = wait_for(
-            lambda j=job_id: (d := _job(api, j))["status"] in ("failed", "succeeded") and d,
-            120,
-            what="a healthy job",
-        )
+        done = api.wait_finished(job_id, 120, what="a healthy job")
         assert done["status"] == "succeeded" and done["attempts"] == 1, done
 
 
-def test_a_job_over_the_hard_time_limit_fails_naming_the_limit(
-    own_redis: RedisServer,
-    start_worker: Callable[..., WorkerProcess],
-    start_api: Callable[..., LiveAPI],
-) -> None:
+def test_a_job_over_the_hard_time_limit_fails_naming_the_limit(own_service: OwnService) -> None:
     # A soft limit that a small job (the one after) clears even in a cold pool process on a
     # loaded machine; the long job is the paper's case on a road four times as long (minutes).
     limits = {"soft_time_limit_s": 20, "hard_time_limit_s": 25, "visibility_timeout_s": 26}
-    start_worker(
-        own_redis.url,
-        name="hard-limited",
+    own_service.worker(
+        "hard-limited",
         split_min_evaluations=10**9,
         debug_fault="ignore-soft-limit:too-long",  # only the hard limit can stop it
         **limits,
     )
-    api = start_api(own_redis.url)
+    api = own_service.api()
     too_long = long_spec("too-long")
     too_long["road"]["duration"] *= 4
     # the paper's own SOA (no stagnation stop): minutes of work even on an idle machine
     too_long.setdefault("optimizer", {})["method"] = "soa"
-    job_id = _submit(api, too_long)
-    doc = wait_for(
-        lambda: (d := _job(api, job_id))["status"] in ("failed", "succeeded") and d,
-        120,
-        interval=0.3,
-        what="the job to be killed at its hard limit",
-    )
+    job_id = api.submit(too_long)
+    doc = api.wait_finished(job_id, 120, 0.3, "the job to be killed at its hard limit")
     assert doc["status"] == "failed", doc
     assert "hard time limit of 25 s" in doc["error"], doc["error"]
     assert doc["attempts"] == 1
-    nxt = _submit(api, small_spec("after-the-hard-limit"))
-    after = wait_for(
-        lambda: (d := _job(api, nxt))["status"] in ("failed", "succeeded") and d,
-        90,
-        what="the next job",
-    )
+    nxt = api.submit(small_spec("after-the-hard-limit"))
+    after = api.wait_finished(nxt, 90, what="the next job")
     assert after["status"] == "succeeded", after
 
 
 def test_a_submission_over_the_queue_capacity_gets_429_with_retry_after(
-    own_redis: RedisServer, start_api: Callable[..., LiveAPI]
+    own_service: OwnService,
 ) -> None:
-    api = start_api(own_redis.url, max_queued_jobs=3, queue_full_retry_after_s=17)
+    api = own_service.api(max_queued_jobs=3, queue_full_retry_after_s=17)
     with api.client() as http:  # no worker: everything stays queued
         ids = [
             http.post("/api/v1/analyses", json=small_spec(f"q{i}")).json()["id"] for i in range(3)

@@ -4,35 +4,27 @@ job that it had accepted is lost. The Redis here is the test's own, never the ma
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
-from typing import Any
 
-import httpx
 import pytest
 
-from .support import LiveAPI, RedisServer, WorkerProcess, medium_spec, small_spec, wait_for
+from .support import OwnService, medium_spec, small_spec, wait_for, wait_ok
 
 pytestmark = pytest.mark.integration
 
 
 def test_redis_down_gives_503_and_the_service_recovers_without_losing_jobs(
-    own_redis: RedisServer,
-    start_worker: Callable[..., WorkerProcess],
-    start_api: Callable[..., LiveAPI],
+    own_service: OwnService,
 ) -> None:
-    worker = start_worker(own_redis.url, name="outage", split_min_evaluations=10**9)
-    api = start_api(own_redis.url)
+    own_redis = own_service.redis
+    worker = own_service.worker("outage", split_min_evaluations=10**9)
+    api = own_service.api()
     http = api.client(timeout=15.0)
 
-    def job(job_id: str) -> dict[str, Any]:
-        doc: dict[str, Any] = http.get(f"/api/v1/analyses/{job_id}").json()
-        return doc
-
     done = http.post("/api/v1/analyses", json=small_spec("before")).json()["id"]
-    wait_for(lambda: job(done)["status"] == "succeeded", 60, what="first job")
+    wait_for(lambda: api.job(done)["status"] == "succeeded", 60, what="first job")
     busy = http.post("/api/v1/analyses", json=medium_spec("through-the-outage")).json()["id"]
     waiting = http.post("/api/v1/analyses", json=small_spec("queued-in-outage")).json()["id"]
-    wait_for(lambda: job(busy)["status"] == "running", 60, what="running")
+    wait_for(lambda: api.job(busy)["status"] == "running", 60, what="running")
 
     own_redis.stop()
     t0 = time.monotonic()
@@ -56,23 +48,12 @@ def test_redis_down_gives_503_and_the_service_recovers_without_losing_jobs(
 
     own_redis.start()  # same port, same data folder: the append-only file brings the jobs back
 
-    def recovered() -> bool:
-        try:
-            return http.get(f"/api/v1/analyses/{done}").status_code == 200
-        except httpx.HTTPError:
-            return False
-
-    wait_for(recovered, 30, interval=0.2, what="the API to recover")
+    wait_ok(lambda: http.get(f"/api/v1/analyses/{done}"), 30, what="the API to recover")
     assert http.get(f"/api/v1/analyses/{done}/result").status_code == 200
     for job_id in (busy, waiting):
-        doc = wait_for(
-            lambda j=job_id: (d := job(j))["status"] in ("succeeded", "failed") and d,
-            120,
-            interval=0.3,
-            what=f"job {job_id} after the outage",
-        )
+        doc = api.wait_finished(job_id, 120, 0.3, f"job {job_id} after the outage")
         assert doc["status"] == "succeeded", (doc, worker.tail())
     wait_for(lambda: http.get("/readyz").status_code == 200, 30, interval=0.5, what="ready")
     new = http.post("/api/v1/analyses", json=small_spec("after")).json()["id"]
-    wait_for(lambda: job(new)["status"] == "succeeded", 60, what="a new job")
+    wait_for(lambda: api.job(new)["status"] == "succeeded", 60, what="a new job")
     http.close()

@@ -9,32 +9,22 @@ meanwhile and recovers by itself, and the job finishes with one result.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
-from typing import Any
 
-import httpx
 import pytest
 
-from .support import LiveAPI, RedisServer, WorkerProcess, job_hash, medium_spec, wait_for
+from .support import OwnService, job_hash, medium_spec, wait_for, wait_ok
 
 pytestmark = pytest.mark.integration
 
 
-def test_redis_killed_mid_job_and_restarted_loses_nothing(
-    own_redis: RedisServer,
-    start_worker: Callable[..., WorkerProcess],
-    start_api: Callable[..., LiveAPI],
-) -> None:
-    worker = start_worker(own_redis.url, name="through-kill", split_min_evaluations=10**9)
-    api = start_api(own_redis.url)
+def test_redis_killed_mid_job_and_restarted_loses_nothing(own_service: OwnService) -> None:
+    own_redis = own_service.redis
+    worker = own_service.worker("through-kill", split_min_evaluations=10**9)
+    api = own_service.api()
     http = api.client(timeout=15.0)
 
-    def job(job_id: str) -> dict[str, Any]:
-        doc: dict[str, Any] = http.get(f"/api/v1/analyses/{job_id}").json()
-        return doc
-
     busy = http.post("/api/v1/analyses", json=medium_spec("through-the-kill")).json()["id"]
-    wait_for(lambda: job(busy)["progress"] > 0.05, 60, what="the job under way")
+    wait_for(lambda: api.job(busy)["progress"] > 0.05, 60, what="the job under way")
     own_redis.kill()
     t0 = time.monotonic()
     r = http.get(f"/api/v1/analyses/{busy}")
@@ -45,23 +35,12 @@ def test_redis_killed_mid_job_and_restarted_loses_nothing(
     assert worker.proc is not None and worker.proc.poll() is None, "the worker must not crash"
     own_redis.start()  # same port, same folder: the append-only file
 
-    def recovered() -> bool:
-        try:
-            return http.get(f"/api/v1/analyses/{busy}").status_code == 200
-        except httpx.HTTPError:
-            return False
-
-    wait_for(recovered, 30, interval=0.2, what="the API to recover by itself")
-    doc = wait_for(
-        lambda: (d := job(busy))["status"] in ("succeeded", "failed") and d,
-        120,
-        interval=0.3,
-        what="the job after the restart",
-    )
+    wait_ok(lambda: http.get(f"/api/v1/analyses/{busy}"), 30, what="the API to recover by itself")
+    doc = api.wait_finished(busy, 120, 0.3, "the job after the restart")
     assert doc["status"] == "succeeded", (doc, worker.tail())
     assert doc["attempts"] == 1  # the outage was shorter than the lease: not requeued
     assert job_hash(own_redis, busy).get("result_writes") == "1"
     assert http.get(f"/api/v1/analyses/{busy}/result").status_code == 200
     new = http.post("/api/v1/analyses", json=medium_spec("after")).json()["id"]
-    wait_for(lambda: job(new)["status"] == "succeeded", 120, what="a new job")
+    wait_for(lambda: api.job(new)["status"] == "succeeded", 120, what="a new job")
     http.close()

@@ -23,7 +23,7 @@ import redis
 
 from app.contract.presets import load_preset
 
-from .support import ROOT, free_port, small_spec, wait_for
+from .support import ROOT, free_port, small_spec, wait_for, wait_ok
 
 pytestmark = pytest.mark.integration
 
@@ -46,13 +46,8 @@ def _alive(pid: int) -> bool:
     return stat.exists() and stat.read_text().split()[2] != "Z"
 
 
-def test_serve_embedded_runs_a_job_and_stops_cleanly_on_ctrl_c(tmp_path: Path) -> None:
-    port = free_port()
-    data = tmp_path / "data"
-    env = {k: v for k, v in os.environ.items() if not k.startswith("FUZZYRIDE_")}
-    env.update({"FUZZYRIDE_WORKER_CONCURRENCY": "1", "FUZZYRIDE_WORKER_SOFT_SHUTDOWN_S": "2"})
-    log = (tmp_path / "serve.log").open("wb")
-    proc = subprocess.Popen(
+def _start_serve(port: int, data: Path, env: dict[str, str], log: Any) -> subprocess.Popen[bytes]:
+    return subprocess.Popen(
         [*_serve_argv(), "--port", str(port), "--data-dir", str(data), "--log-level", "warning"],
         cwd=ROOT,
         env=env,
@@ -60,16 +55,23 @@ def test_serve_embedded_runs_a_job_and_stops_cleanly_on_ctrl_c(tmp_path: Path) -
         stderr=subprocess.STDOUT,
         start_new_session=True,
     )
+
+
+def _wait_ready(base: str, timeout: float = 120) -> None:
+    """Until ``fuzzyride serve`` at ``base`` answers /readyz with 200."""
+    wait_ok(lambda: httpx.get(f"{base}/readyz", timeout=3), timeout, 0.3, "fuzzyride serve")
+
+
+def test_serve_embedded_runs_a_job_and_stops_cleanly_on_ctrl_c(tmp_path: Path) -> None:
+    port = free_port()
+    data = tmp_path / "data"
+    env = {k: v for k, v in os.environ.items() if not k.startswith("FUZZYRIDE_")}
+    env.update({"FUZZYRIDE_WORKER_CONCURRENCY": "1", "FUZZYRIDE_WORKER_SOFT_SHUTDOWN_S": "2"})
+    log = (tmp_path / "serve.log").open("wb")
+    proc = _start_serve(port, data, env, log)
     base = f"http://127.0.0.1:{port}"
     try:
-
-        def ready() -> bool:
-            try:
-                return httpx.get(f"{base}/readyz", timeout=3).status_code == 200
-            except httpx.HTTPError:
-                return False
-
-        wait_for(ready, 90, interval=0.3, what="fuzzyride serve")
+        _wait_ready(base, 90)
         url_file = data / "redis.url"
         password = (data / "redis.password").read_text().strip()
         assert url_file.read_text().startswith(f"redis://:{password}@127.0.0.1:")
@@ -121,27 +123,6 @@ def _bundled_redis_server() -> Path:
     exe = Path(next(iter(spec.submodule_search_locations))) / "bin" / "redis-server"
     assert exe.is_file()
     return exe.resolve()
-
-
-def _start_serve(port: int, data: Path, env: dict[str, str], log: Any) -> subprocess.Popen[bytes]:
-    return subprocess.Popen(
-        [*_serve_argv(), "--port", str(port), "--data-dir", str(data), "--log-level", "warning"],
-        cwd=ROOT,
-        env=env,
-        stdout=log,
-        stderr=subprocess.STDOUT,
-        start_new_session=True,
-    )
-
-
-def _wait_ready(base: str) -> None:
-    def ready() -> bool:
-        try:
-            return httpx.get(f"{base}/readyz", timeout=3).status_code == 200
-        except httpx.HTTPError:
-            return False
-
-    wait_for(ready, 120, interval=0.3, what="fuzzyride serve")
 
 
 def _stop_serve(proc: subprocess.Popen[bytes], log_path: Path) -> None:
