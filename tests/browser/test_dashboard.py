@@ -39,6 +39,23 @@ def _wait_valid(page: Page, timeout: float = 15_000) -> None:
     expect(page.locator("#check-status")).to_have_text(VALID, timeout=timeout)
 
 
+def _submit(page: Page) -> str:
+    """Press Submit (the spec must be valid); the new job's id, once its page is open."""
+    page.click("#submit")
+    page.wait_for_url(re.compile(r"#/jobs/[0-9a-f]{32}$"))
+    return page.url.rsplit("/", 1)[1]
+
+
+def _load_paper_spectral_only(page: Page) -> None:
+    """Load the paper's case into the editor and switch its analysis to the spectral mode only."""
+    page.click("#load-paper")
+    expect(_field(page, "name")).to_have_value("paper-case")
+    modes = page.locator('[data-path="analysis.modes"]')
+    modes.locator('input[value="history"]').uncheck()
+    modes.locator('input[value="envelope"]').uncheck()
+    modes.locator('input[value="spectral"]').check()
+
+
 def _ui_errors(page: Page) -> list[dict[str, str]]:
     items = page.locator("#error-list li")
     return [
@@ -410,9 +427,7 @@ def test_run_the_paper_case_and_read_its_results(session: Session) -> None:
     reduced = int(page.locator("#cost-evaluations").inner_text().replace(",", ""))
     assert reduced == est["estimated_evaluations"] < full / 10
 
-    page.click("#submit")
-    page.wait_for_url(re.compile(r"#/jobs/[0-9a-f]{32}$"))
-    job_id = page.url.rsplit("/", 1)[1]
+    job_id = _submit(page)
     stored = http.get(f"/api/v1/analyses/{job_id}/spec").json()  # normalized: defaults filled
     assert stored["name"] == spec["name"] and stored["model"] == spec["model"]
     for path in BUDGET:
@@ -513,9 +528,7 @@ def test_cancel_a_running_job(session: Session) -> None:
     page.click("#load-paper")
     _field(page, "name").fill("browser long job")
     _wait_valid(page)
-    page.click("#submit")
-    page.wait_for_url(re.compile(r"#/jobs/[0-9a-f]{32}$"))
-    job_id = page.url.rsplit("/", 1)[1]
+    job_id = _submit(page)
     badge = page.locator("#job-status .status")
     expect(badge).to_have_attribute("data-status", "running", timeout=30_000)
     # mid-run: the search has made progress
@@ -641,12 +654,7 @@ def test_submit_a_spectral_spec_and_see_its_table_and_frf_figure(session: Sessio
     page = session.open()
     http = session.service.http
     _wait_valid(page)
-    page.click("#load-paper")
-    expect(_field(page, "name")).to_have_value("paper-case")
-    modes = page.locator('[data-path="analysis.modes"]')
-    modes.locator('input[value="history"]').uncheck()
-    modes.locator('input[value="envelope"]').uncheck()
-    modes.locator('input[value="spectral"]').check()
+    _load_paper_spectral_only(page)
     stats = page.locator('[data-path="analysis.spectral.statistics"]')
     expect(stats.locator("input")).to_have_count(5)
     stats.locator('input[value="lift_off_rate"]').uncheck()
@@ -654,9 +662,7 @@ def test_submit_a_spectral_spec_and_see_its_table_and_frf_figure(session: Sessio
         _field(page, path).fill(value)
     _field(page, "name").fill("browser spectral case")
     _wait_valid(page)
-    page.click("#submit")
-    page.wait_for_url(re.compile(r"#/jobs/[0-9a-f]{32}$"))
-    job_id = page.url.rsplit("/", 1)[1]
+    job_id = _submit(page)
     stored = http.get(f"/api/v1/analyses/{job_id}/spec").json()
     assert stored["analysis"]["modes"] == ["spectral"]
     assert "lift_off_rate" not in stored["analysis"]["spectral"]["statistics"]
@@ -703,9 +709,7 @@ def test_add_a_limit_in_the_editor_and_see_its_badge(session: Session) -> None:
     expect(page.locator(".limit-row")).to_have_count(1)
     expect(_field(page, "limits.0.name")).to_have_value("tire lift-off")
     _wait_valid(page)
-    page.click("#submit")
-    page.wait_for_url(re.compile(r"#/jobs/[0-9a-f]{32}$"))
-    job_id = page.url.rsplit("/", 1)[1]
+    job_id = _submit(page)
     stored = session.service.http.get(f"/api/v1/analyses/{job_id}/spec").json()
     assert stored["limits"][0]["output"] == "contact_force"
     assert "contact_force" in stored["outputs"]

@@ -2,23 +2,22 @@
 
 from __future__ import annotations
 
-import re
-
 from playwright.sync_api import expect
 
-from tests.browser.test_dashboard import _field, _wait_valid, _watch
+from tests.browser.test_dashboard import (
+    _field,
+    _load_paper_spectral_only,
+    _submit,
+    _wait_valid,
+    _watch,
+)
 
 
 def test_design_a_damper_in_the_editor_and_see_the_best_design(session: object) -> None:
     page = session.open()  # type: ignore[attr-defined]
     http = session.service.http  # type: ignore[attr-defined]
     _wait_valid(page)
-    page.click("#load-paper")
-    expect(_field(page, "name")).to_have_value("paper-case")
-    modes = page.locator('[data-path="analysis.modes"]')
-    modes.locator('input[value="history"]').uncheck()
-    modes.locator('input[value="envelope"]').uncheck()
-    modes.locator('input[value="spectral"]').check()
+    _load_paper_spectral_only(page)
     for path, value in {"optimizer.points": "10", "optimizer.max_iterations": "30"}.items():
         _field(page, path).fill(value)
     _field(page, "name").fill("browser design")
@@ -33,9 +32,7 @@ def test_design_a_damper_in_the_editor_and_see_the_best_design(session: object) 
     expect(card.locator('[aria-label="model.c1 lower"]')).to_have_value("1500")
     _field(page, "design.budget.designs").fill("20")
     _wait_valid(page)
-    page.click("#submit")
-    page.wait_for_url(re.compile(r"#/jobs/[0-9a-f]{32}$"))
-    job_id = page.url.rsplit("/", 1)[1]
+    job_id = _submit(page)
     stored = http.get(f"/api/v1/analyses/{job_id}/spec").json()
     assert stored["design"]["variables"] == {"model.c1": [1500.0, 6000.0]}
     assert stored["design"]["budget"]["designs"] == 20
