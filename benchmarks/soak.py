@@ -32,7 +32,6 @@ import contextlib
 import json
 import random
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -42,18 +41,10 @@ import uuid
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import httpx
+from _common import ROOT  # also puts the repository root on sys.path (for tests.*)
 
-import httpx  # noqa: E402
-
-from tests.integration.support import (  # noqa: E402
-    LiveAPI,
-    RedisServer,
-    WorkerProcess,
-    api_settings,
-    small_spec,
-)
+from tests.integration.support import local_service, small_spec
 
 DURATIONS = (1.5, 2.0, 2.5, 3.0)
 FAST = {"lease_seconds": 3, "reaper_interval_s": 1, "max_attempts": 5}
@@ -167,70 +158,63 @@ def main() -> None:
     expected = {d: cli_bounds(_spec(d), tmp / f"cli-{d}") for d in range(len(DURATIONS))}
     print(f"CLI results of {len(expected)} specs in {time.monotonic() - t0:.1f} s", flush=True)
 
-    server = RedisServer(tmp / "redis").start()
     env = {"split_min_evaluations": 10**9, **FAST}
-    host = socket.gethostname()
-    workers = [
-        WorkerProcess(server.url, tmp / f"w{k}.log", f"soak{k}@{host}", 1, **env).start()
-        for k in range(2)
-    ]
-    api = LiveAPI(api_settings(server.url, **FAST)).start()
-    clients = Clients(api.url, args.jobs, args.clients, time.monotonic() + args.timeout)
-    threads = clients.run()
-    kills = 0
-    redis_restarted = False
-    try:
-        next_kill = time.monotonic() + args.kill_every
-        while any(t.is_alive() for t in threads):
-            time.sleep(0.2)
-            done = len(clients.finished)
-            if not redis_restarted and done >= args.jobs // 2:
-                server.kill()
-                time.sleep(2.0)
-                server.start()
-                redis_restarted = True
-                print(f"redis SIGKILLed and restarted at {done} finished jobs", flush=True)
-            if time.monotonic() >= next_kill:
-                k = rng.randrange(len(workers))
-                workers[k].kill(signal.SIGKILL)
-                kills += 1
-                time.sleep(1.0)
-                workers[k].start(wait=False)
-                # the next kill counts from when this node is back (a start takes seconds here)
-                with contextlib.suppress(AssertionError):
-                    workers[k].wait_ready(timeout=120)
-                next_kill = time.monotonic() + args.kill_every * rng.uniform(0.7, 1.3)
-    finally:
-        for w in workers:
-            w.stop()
+    with local_service(tmp, 2, "soak", api=FAST, **env) as (server, workers, api):
+        clients = Clients(api.url, args.jobs, args.clients, time.monotonic() + args.timeout)
+        threads = clients.run()
+        kills = 0
+        redis_restarted = False
+        try:
+            next_kill = time.monotonic() + args.kill_every
+            while any(t.is_alive() for t in threads):
+                time.sleep(0.2)
+                done = len(clients.finished)
+                if not redis_restarted and done >= args.jobs // 2:
+                    server.kill()
+                    time.sleep(2.0)
+                    server.start()
+                    redis_restarted = True
+                    print(f"redis SIGKILLed and restarted at {done} finished jobs", flush=True)
+                if time.monotonic() >= next_kill:
+                    k = rng.randrange(len(workers))
+                    workers[k].kill(signal.SIGKILL)
+                    kills += 1
+                    time.sleep(1.0)
+                    workers[k].start(wait=False)
+                    # the next kill counts from when this node is back (a start takes seconds here)
+                    with contextlib.suppress(AssertionError):
+                        workers[k].wait_ready(timeout=120)
+                    next_kill = time.monotonic() + args.kill_every * rng.uniform(0.7, 1.3)
+        finally:
+            for w in workers:
+                w.stop()
 
-    client = server.client()
-    lost = duplicated = wrong = succeeded = 0
-    with httpx.Client(base_url=api.url, timeout=30.0) as http:
-        for i in range(args.jobs):
-            job_id = clients.jobs.get(i)
-            if job_id is None:
-                lost += 1
-                continue
-            doc = http.get(f"/api/v1/analyses/{job_id}").json()
-            if doc.get("status") != "succeeded":
-                lost += 1
-                print(f"lost: {job_id} {doc.get('status')} {doc.get('error')}", flush=True)
-                continue
-            succeeded += 1
-            writes = client.hget(f"fuzzyride:job:{job_id}", "result_writes")
-            if writes != "1":
-                duplicated += 1
-            result = http.get(f"/api/v1/analyses/{job_id}/result").json()
-            if _bounds(result) != expected[i % len(DURATIONS)]:
-                wrong += 1
-        total = http.get("/api/v1/analyses", params={"limit": 1}).json()["total"]
-    duplicated += max(total - args.jobs, 0)  # a key that made a second job
-    retried = sum(
-        int(client.hget(f"fuzzyride:job:{j}", "attempts") or 0) > 1 for j in clients.jobs.values()
-    )
-    api.stop()
-    server.stop()
+        client = server.client()
+        lost = duplicated = wrong = succeeded = 0
+        with httpx.Client(base_url=api.url, timeout=30.0) as http:
+            for i in range(args.jobs):
+                job_id = clients.jobs.get(i)
+                if job_id is None:
+                    lost += 1
+                    continue
+                doc = http.get(f"/api/v1/analyses/{job_id}").json()
+                if doc.get("status") != "succeeded":
+                    lost += 1
+                    print(f"lost: {job_id} {doc.get('status')} {doc.get('error')}", flush=True)
+                    continue
+                succeeded += 1
+                writes = client.hget(f"fuzzyride:job:{job_id}", "result_writes")
+                if writes != "1":
+                    duplicated += 1
+                result = http.get(f"/api/v1/analyses/{job_id}/result").json()
+                if _bounds(result) != expected[i % len(DURATIONS)]:
+                    wrong += 1
+            total = http.get("/api/v1/analyses", params={"limit": 1}).json()["total"]
+        duplicated += max(total - args.jobs, 0)  # a key that made a second job
+        retried = sum(
+            int(client.hget(f"fuzzyride:job:{j}", "attempts") or 0) > 1
+            for j in clients.jobs.values()
+        )
     ms = sorted(clients.status_ms)
     p99 = ms[min(len(ms) - 1, int(0.99 * len(ms)))] if ms else float("nan")
     print(
