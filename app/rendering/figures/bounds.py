@@ -41,6 +41,41 @@ def _bounds_of(out: OutputResult, statistic: str) -> list[Bound]:
     return _sorted(out.rms if statistic == "rms" else out.history)
 
 
+_FLAG_MARKERS: dict[str, dict[str, Any]] = {
+    "miss": {
+        "symbol": "star",
+        "size": 17,
+        "color": COLORS["miss"],
+        "line": {"color": "#000000", "width": 1},
+    },
+    "clamp": {
+        "symbol": "square-open",
+        "size": 16,
+        "color": COLORS["clamp"],
+        "line": {"width": 1.5},
+    },
+}
+_FLAG_NAMES = {"miss": "proven miss: cross-check value taken", "clamp": "clamped by α-nesting"}
+"""The marks and legend names of the flagged bounds: proven misses and α-nesting clamps."""
+_AT_BOUND_MARKERS: dict[str, dict[str, Any]] = {
+    "lower": {"symbol": "circle", "size": 9, "color": COLORS["lower"]},
+    "upper": {
+        "symbol": "circle-open",
+        "size": 16,
+        "color": COLORS["upper"],
+        "line": {"width": 2.5},
+    },
+}
+"""The marks of the inputs at the lower bound (a dot) and the upper one (a ring around it)."""
+
+
+def _marks(
+    xs: Sequence[float | None], ys: Sequence[float | None], texts: Sequence[str], **style: Any
+) -> go.Scatter:
+    """Marks at ``(xs, ys)``, each hovering its text; ``style``: marker, name, legend..."""
+    return go.Scatter(x=xs, y=ys, mode="markers", hovertext=texts, hoverinfo="text", **style)
+
+
 def _fig_bounds(
     result: AnalysisResult,
     output: str,
@@ -132,14 +167,12 @@ def _fig_bounds(
                     f"fuzzy bound: {_fmt(bv, out_unit)}<br>gap: {_fmt(gap, out_unit)} ({verdict})"
                 )
         fig.add_trace(
-            go.Scatter(
-                x=xs,
-                y=ys,
-                mode="markers",
+            _marks(
+                xs,
+                ys,
+                texts,
                 marker={"color": color, "size": 11, "symbol": symbol, "line": {"width": 2}},
                 name=name,
-                hovertext=texts,
-                hoverinfo="text",
             )
         )
     # flags: proven misses (the search was beaten, the check's value taken) and α-clamps
@@ -166,30 +199,12 @@ def _fig_bounds(
         if not xs:
             continue
         fig.add_trace(
-            go.Scatter(
-                x=xs,
-                y=ys,
-                mode="markers",
-                marker=(
-                    {
-                        "symbol": "star",
-                        "size": 17,
-                        "color": COLORS["miss"],
-                        "line": {"color": "#000000", "width": 1},
-                    }
-                    if flag == "miss"
-                    else {
-                        "symbol": "square-open",
-                        "size": 16,
-                        "color": COLORS["clamp"],
-                        "line": {"width": 1.5},
-                    }
-                ),
-                name="proven miss: cross-check value taken"
-                if flag == "miss"
-                else "clamped by α-nesting",
-                hovertext=texts,
-                hoverinfo="text",
+            _marks(
+                xs,
+                ys,
+                texts,
+                marker=_FLAG_MARKERS[flag],
+                name=_FLAG_NAMES[flag],
             )
         )
     fig.update_xaxes(title_text=_axis(xlabel, out_unit))
@@ -262,27 +277,15 @@ def _bound_inputs(result: AnalysisResult, output: str, statistic: str) -> go.Fig
                     f"at the {side} bound of {label} at α = {_a(b.alpha)}: "
                     f"{_fmt(v, out.unit)}{tag}"
                 )
-            marker: dict[str, Any] = (
-                {"symbol": "circle", "size": 9, "color": COLORS["lower"]}
-                if side == "lower"
-                else {
-                    "symbol": "circle-open",
-                    "size": 16,
-                    "color": COLORS["upper"],
-                    "line": {"width": 2.5},
-                }
-            )
             fig.add_trace(
-                go.Scatter(
-                    x=xs,
-                    y=ys,
-                    mode="markers",
-                    marker=marker,
+                _marks(
+                    xs,
+                    ys,
+                    texts,
+                    marker=_AT_BOUND_MARKERS[side],
                     name=f"input at the {side} bound (argm{'in' if side == 'lower' else 'ax'})",
                     legendgroup=f"at-{side}",
                     showlegend=r == 1,
-                    hovertext=texts,
-                    hoverinfo="text",
                 ),
                 row=r,
                 col=1,

@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import plotly.graph_objects as go
@@ -47,97 +48,69 @@ def _hover(doc: dict[str, Any]) -> str:
     return "<br>".join(parts)
 
 
+Design = dict[str, Any]
+"""An evaluated design of the section: ``variables``, ``objectives``, ``constraints``, ..."""
+
+
+def _designs(
+    docs: Sequence[Design],
+    x: Callable[[Design], Any],
+    y: Callable[[Design], Any],
+    name: str,
+    **style: Any,
+) -> go.Scatter:
+    """The designs ``docs`` at ``(x(e), y(e))``, hovering their variables, objectives and
+    constraints; ``style``: the trace's mode, line and marker."""
+    return go.Scatter(
+        x=[x(e) for e in docs],
+        y=[y(e) for e in docs],
+        name=name,
+        text=[_hover(e) for e in docs],
+        hoverinfo="text",
+        **style,
+    )
+
+
+def _at(group: str, key: str | int) -> Callable[[Design], Any]:
+    """A design's ``e[group][key]``: a variable by name or an objective by index."""
+    return lambda e: e[group][key]
+
+
 def fig_design(result: AnalysisResult, _: str | None = None) -> go.Figure:
     """The first objective over the design space (module docstring)."""
     d = _section(result)
     names = list(d["variable_ranges"])
-    evaluated: list[dict[str, Any]] = d["evaluated"]
+    evaluated: list[Design] = d["evaluated"]
     best = evaluated[int(d["best_index"])]
     label = objective_label(d["objective_specs"][0])
     feas = [e for e in evaluated if e["feasible"]]
     infeas = [e for e in evaluated if not e["feasible"]]
     fig = _new()
+    feasible: dict[str, Any]
     if len(names) == 1:
         n = names[0]
         feas = sorted(feas, key=lambda e: e["variables"][n])
-        fig.add_trace(
-            go.Scatter(
-                x=[e["variables"][n] for e in feas],
-                y=[e["objectives"][0] for e in feas],
-                mode="lines+markers",
-                name="feasible designs",
-                line={"color": "#2166ac"},
-                marker={"size": 5},
-                text=[_hover(e) for e in feas],
-                hoverinfo="text",
-            )
-        )
-        fig.add_trace(
-            go.Scatter(
-                x=[e["variables"][n] for e in infeas],
-                y=[e["objectives"][0] for e in infeas],
-                mode="markers",
-                name="infeasible designs",
-                marker=_INFEASIBLE,
-                text=[_hover(e) for e in infeas],
-                hoverinfo="text",
-            )
-        )
-        fig.add_trace(
-            go.Scatter(
-                x=[best["variables"][n]],
-                y=[best["objectives"][0]],
-                mode="markers",
-                name="best design",
-                marker=_BEST,
-                text=[_hover(best)],
-                hoverinfo="text",
-            )
-        )
+        x, y = _at("variables", n), _at("objectives", 0)
+        feasible = {"mode": "lines+markers", "line": {"color": "#2166ac"}, "marker": {"size": 5}}
         fig.update_xaxes(title_text=n, range=list(d["variable_ranges"][n]))
         fig.update_yaxes(title_text=label)
     else:
         a, b = names[0], names[1]
-        fig.add_trace(
-            go.Scatter(
-                x=[e["variables"][a] for e in feas],
-                y=[e["variables"][b] for e in feas],
-                mode="markers",
-                name="feasible designs",
-                marker={
-                    "size": 9,
-                    "color": [e["objectives"][0] for e in feas],
-                    "colorscale": "Viridis",
-                    "colorbar": {"title": {"text": "objective"}},
-                },
-                text=[_hover(e) for e in feas],
-                hoverinfo="text",
-            )
-        )
-        fig.add_trace(
-            go.Scatter(
-                x=[e["variables"][a] for e in infeas],
-                y=[e["variables"][b] for e in infeas],
-                mode="markers",
-                name="infeasible designs",
-                marker=_INFEASIBLE,
-                text=[_hover(e) for e in infeas],
-                hoverinfo="text",
-            )
-        )
-        fig.add_trace(
-            go.Scatter(
-                x=[best["variables"][a]],
-                y=[best["variables"][b]],
-                mode="markers",
-                name="best design",
-                marker=_BEST,
-                text=[_hover(best)],
-                hoverinfo="text",
-            )
-        )
+        x, y = _at("variables", a), _at("variables", b)
+        feasible = {
+            "mode": "markers",
+            "marker": {
+                "size": 9,
+                "color": [e["objectives"][0] for e in feas],
+                "colorscale": "Viridis",
+                "colorbar": {"title": {"text": "objective"}},
+            },
+        }
         fig.update_xaxes(title_text=a, range=list(d["variable_ranges"][a]))
         fig.update_yaxes(title_text=b, range=list(d["variable_ranges"][b]))
+    fig.add_trace(_designs(feas, x, y, "feasible designs", **feasible))
+    fig.add_trace(_designs(infeas, x, y, "infeasible designs", mode="markers", marker=_INFEASIBLE))
+    fig.add_trace(_designs([best], x, y, "best design", mode="markers", marker=_BEST))
     sub = (
         f"{d['designs']} designs by {d['method']}; color/curve: {label}; "
         f"crosses: a constraint's possibility of exceeding above {d['max_possibility']:g}"
@@ -151,45 +124,29 @@ def fig_design_pareto(result: AnalysisResult, _: str | None = None) -> go.Figure
     specs = d["objective_specs"]
     if len(specs) != 2:
         raise KeyError("the Pareto figure needs two objectives")
-    evaluated: list[dict[str, Any]] = d["evaluated"]
+    evaluated: list[Design] = d["evaluated"]
     best = evaluated[int(d["best_index"])]
     feas = [e for e in evaluated if e["feasible"]]
     front = sorted(d["pareto"], key=lambda e: e["objectives"][0])
+    f1, f2 = _at("objectives", 0), _at("objectives", 1)
     fig = _new()
     fig.add_trace(
-        go.Scatter(
-            x=[e["objectives"][0] for e in feas],
-            y=[e["objectives"][1] for e in feas],
-            mode="markers",
-            name="feasible designs",
-            marker={"size": 5, "color": "#92c5de"},
-            text=[_hover(e) for e in feas],
-            hoverinfo="text",
+        _designs(
+            feas, f1, f2, "feasible designs", mode="markers", marker={"size": 5, "color": "#92c5de"}
         )
     )
     fig.add_trace(
-        go.Scatter(
-            x=[e["objectives"][0] for e in front],
-            y=[e["objectives"][1] for e in front],
+        _designs(
+            front,
+            f1,
+            f2,
+            "Pareto front",
             mode="lines+markers",
-            name="Pareto front",
             line={"color": "#2166ac", "shape": "hv"},
             marker={"size": 7},
-            text=[_hover(e) for e in front],
-            hoverinfo="text",
         )
     )
-    fig.add_trace(
-        go.Scatter(
-            x=[best["objectives"][0]],
-            y=[best["objectives"][1]],
-            mode="markers",
-            name="best design",
-            marker=_BEST,
-            text=[_hover(best)],
-            hoverinfo="text",
-        )
-    )
+    fig.add_trace(_designs([best], f1, f2, "best design", mode="markers", marker=_BEST))
     fig.update_xaxes(title_text=objective_label(specs[0]))
     fig.update_yaxes(title_text=objective_label(specs[1]))
     sub = f"{len(front)} non-dominated of {len(feas)} feasible designs ({d['designs']} evaluated)"

@@ -16,6 +16,7 @@ from app.rendering.figures.style import (
     MAX_POINTS,
     Side,
     _a,
+    _add_band,
     _axis,
     _finish,
     _fmt,
@@ -51,39 +52,31 @@ def fig_envelope(result: AnalysisResult, output: str | None) -> go.Figure:
         ihi = decimate_indices(hi, keep="max")
         decimated = decimated or ilo.size < lo.size or ihi.size < hi.size
         color = alpha_color(lvl.alpha)
-        group = f"alpha-{_a(lvl.alpha)}"
         info = f"pool {lvl.pool_size}, doubling change {lvl.doubling_change:.2%}"
-        fig.add_trace(
-            go.Scatter(
-                x=_series(t_hi[ihi]),
-                y=_series(hi[ihi]),
-                mode="lines",
-                line={"color": color, "width": 1},
-                name=f"α = {_a(lvl.alpha)} upper(t)",
-                legendgroup=group,
-                showlegend=False,
-                hovertemplate=(
+        _add_band(
+            fig,
+            {
+                "x": _series(t_hi[ihi]),
+                "y": _series(hi[ihi]),
+                "name": f"α = {_a(lvl.alpha)} upper(t)",
+                "hovertemplate": (
                     f"t = %{{x:.4g}} s<br>upper = %{{y:.5g}} {unit}"
                     f"<extra>α = {_a(lvl.alpha)}</extra>"
                 ),
-            )
-        )
-        fig.add_trace(
-            go.Scatter(
-                x=_series(t_lo[ilo]),
-                y=_series(lo[ilo]),
-                mode="lines",
-                line={"color": color, "width": 1},
-                fill="tonexty",
-                fillcolor=color,
-                name=f"α = {_a(lvl.alpha)}",
-                legendgroup=group,
-                showlegend=_show_alpha_legend(i, len(levels)),
-                hovertemplate=(
+            },
+            {
+                "x": _series(t_lo[ilo]),
+                "y": _series(lo[ilo]),
+                "name": f"α = {_a(lvl.alpha)}",
+                "showlegend": _show_alpha_legend(i, len(levels)),
+                "hovertemplate": (
                     f"t = %{{x:.4g}} s<br>lower = %{{y:.5g}} {unit}<br>{info}"
                     f"<extra>α = {_a(lvl.alpha)}</extra>"
                 ),
-            )
+            },
+            color=color,
+            fillcolor=color,
+            group=f"alpha-{_a(lvl.alpha)}",
         )
     if levels:
         base = levels[0]

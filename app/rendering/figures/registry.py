@@ -74,7 +74,33 @@ class _Family(NamedTuple):
     """a detail view: the report shows it collapsed, behind its summary figure"""
 
 
-def _has_spectral(statistic: str) -> Callable[[AnalysisResult, str | None], bool]:
+Applies = Callable[[AnalysisResult, "str | None"], bool]
+
+
+def _kind(title: str, builder: Builder, applies: Applies, *, on_demand: bool = False) -> _Family:
+    """A registry entry: per output exactly when ``title`` has ``{output}`` in it."""
+    return _Family(title, builder, applies, per_output="{output}" in title, on_demand=on_demand)
+
+
+def _result_has(section: str) -> Applies:
+    """Applies where the result's ``section`` (a field of :class:`AnalysisResult`) is not empty."""
+    return lambda r, _: bool(getattr(r, section))
+
+
+def _output_has(section: str, *, and_inputs: bool = False) -> Applies:
+    """Applies to the outputs whose ``section`` (a field of :class:`OutputResult`) is not empty
+    (with ``and_inputs``: and the result has uncertain inputs)."""
+    return lambda r, o: (
+        bool(getattr(r.outputs[o or ""], section)) and (not and_inputs or bool(r.inputs))
+    )
+
+
+def _output_has_envelope(section: str) -> Applies:
+    """Applies to the outputs whose spectral envelope ``section`` (``frf``, ``psd``) is set."""
+    return lambda r, o: getattr(r.outputs[o or ""], section) is not None
+
+
+def _output_has_spectral(statistic: str) -> Applies:
     def applies(result: AnalysisResult, output: str | None) -> bool:
         return any(b.statistic == statistic for b in result.outputs[output or ""].spectral)
 
@@ -94,119 +120,65 @@ def _fig_weighted_rms(result: AnalysisResult, output: str | None) -> go.Figure:
     )
 
 
+def _two_objective_design(r: AnalysisResult, _: str | None) -> bool:
+    return bool(r.design) and len((r.design or {}).get("objective_specs", [])) == 2
+
+
 _FAMILIES: dict[str, _Family] = {
-    "inputs": _Family(
-        "Uncertain inputs: membership functions and α-cuts",
-        fig_inputs,
-        lambda r, _: bool(r.inputs),
-        per_output=False,
+    "inputs": _kind(
+        "Uncertain inputs: membership functions and α-cuts", fig_inputs, _result_has("inputs")
     ),
-    "road": _Family(
-        "Road profile and its PSD",
-        fig_road,
-        lambda r, _: bool(r.road.height),
-        per_output=False,
+    "road": _kind("Road profile and its PSD", fig_road, lambda r, _: bool(r.road.height)),
+    "limits": _kind("Design limits: possibility of exceedance", fig_limits, _result_has("limits")),
+    "design": _kind(
+        "Robust design: the objective over the design space", fig_design, _result_has("design")
     ),
-    "limits": _Family(
-        "Design limits: possibility of exceedance",
-        fig_limits,
-        lambda r, _: bool(r.limits),
-        per_output=False,
+    "design-pareto": _kind(
+        "Robust design: Pareto front of the worst cases", fig_design_pareto, _two_objective_design
     ),
-    "design": _Family(
-        "Robust design: the objective over the design space",
-        fig_design,
-        lambda r, _: bool(r.design),
-        per_output=False,
-    ),
-    "design-pareto": _Family(
-        "Robust design: Pareto front of the worst cases",
-        fig_design_pareto,
-        lambda r, _: bool(r.design) and len((r.design or {}).get("objective_specs", [])) == 2,
-        per_output=False,
-    ),
-    "output": _Family(
-        "{output}: fuzzy extreme values (α-cuts)",
-        fig_output,
-        lambda r, o: bool(r.outputs[o or ""].history),
-        per_output=True,
-    ),
-    "rms": _Family(
-        "{output}: fuzzy RMS (α-cuts)",
-        fig_rms,
-        lambda r, o: bool(r.outputs[o or ""].rms),
-        per_output=True,
-    ),
-    "bound-inputs": _Family(
+    "output": _kind("{output}: fuzzy extreme values (α-cuts)", fig_output, _output_has("history")),
+    "rms": _kind("{output}: fuzzy RMS (α-cuts)", fig_rms, _output_has("rms")),
+    "bound-inputs": _kind(
         "{output}: input values at the bounds",
         fig_bound_inputs,
-        lambda r, o: bool(r.outputs[o or ""].history and r.inputs),
-        per_output=True,
+        _output_has("history", and_inputs=True),
     ),
-    "bound-inputs-rms": _Family(
+    "bound-inputs-rms": _kind(
         "{output}: input values at the RMS bounds",
         fig_bound_inputs_rms,
-        lambda r, o: bool(r.outputs[o or ""].rms and r.inputs),
-        per_output=True,
+        _output_has("rms", and_inputs=True),
     ),
-    "influence": _Family(
-        "{output}: influence of the inputs (width shares)",
-        fig_influence,
-        lambda r, o: bool(r.outputs[o or ""].influence),
-        per_output=True,
+    "influence": _kind(
+        "{output}: influence of the inputs (width shares)", fig_influence, _output_has("influence")
     ),
-    "envelope": _Family(
-        "{output}: envelopes over time",
-        fig_envelope,
-        lambda r, o: bool(r.outputs[o or ""].envelope),
-        per_output=True,
-    ),
-    "envelope-inputs": _Family(
+    "envelope": _kind("{output}: envelopes over time", fig_envelope, _output_has("envelope")),
+    "envelope-inputs": _kind(
         "{output}: where the inputs attaining the envelope sit in their cuts",
         fig_envelope_input_shares,
         lambda r, o: bool(share_levels(r, o or "")),
-        per_output=True,
     ),
-    "envelope-inputs-series": _Family(
+    "envelope-inputs-series": _kind(
         "{output}: inputs attaining the envelope over time",
         fig_envelope_inputs,
         lambda r, o: envelope_level_with_points(r.outputs[o or ""].envelope) is not None,
-        per_output=True,
         on_demand=True,
     ),
-    "weighted-rms": _Family(
+    "weighted-rms": _kind(
         "{output}: fuzzy ISO 2631-1 weighted RMS over time (α-cuts)",
         _fig_weighted_rms,
-        lambda r, o: bool(r.outputs[o or ""].weighted_rms),
-        per_output=True,
+        _output_has("weighted_rms"),
     ),
     **{
-        f"spectral-{s}": _Family(
+        f"spectral-{s}": _kind(
             "{output}: fuzzy " + _statistic(s, "spectral").label + " (α-cuts)",
             spectral_statistic_builder(s),
-            _has_spectral(s),
-            per_output=True,
+            _output_has_spectral(s),
         )
         for s in SPECTRAL_STATISTICS
     },
-    "frf": _Family(
-        "{output}: FRF envelopes |H(f)|",
-        fig_frf,
-        lambda r, o: r.outputs[o or ""].frf is not None,
-        per_output=True,
-    ),
-    "psd": _Family(
-        "{output}: response PSD envelopes S(f)",
-        fig_psd,
-        lambda r, o: r.outputs[o or ""].psd is not None,
-        per_output=True,
-    ),
-    "convergence": _Family(
-        "Bound search convergence",
-        fig_convergence,
-        lambda r, _: bool(r.convergence),
-        per_output=False,
-    ),
+    "frf": _kind("{output}: FRF envelopes |H(f)|", fig_frf, _output_has_envelope("frf")),
+    "psd": _kind("{output}: response PSD envelopes S(f)", fig_psd, _output_has_envelope("psd")),
+    "convergence": _kind("Bound search convergence", fig_convergence, _result_has("convergence")),
 }
 
 

@@ -16,6 +16,7 @@ from app.rendering.figures.bounds import _fig_bounds
 from app.rendering.figures.style import (
     COLORS,
     _a,
+    _add_band,
     _finish,
     _lst,
     _rgba,
@@ -148,32 +149,25 @@ def _fig_envelope(
         # keep only positive values on a log axis (a PSD is 0 outside the band)
         lower = [v if v > 0 else math.nan for v in lv.lower]
         upper = [v if v > 0 else math.nan for v in lv.upper]
-        fig.add_trace(
-            go.Scatter(
-                x=_lst(f),
-                y=_lst(upper),
-                mode="lines",
-                line={"color": color, "width": 1},
-                legendgroup=f"a{lv.alpha}",
-                showlegend=False,
-                hovertemplate=f"α = {_a(lv.alpha)} upper: %{{y:.4g}} {unit} at %{{x:.3g}} Hz"
+        _add_band(
+            fig,
+            {
+                "x": _lst(f),
+                "y": _lst(upper),
+                "hovertemplate": f"α = {_a(lv.alpha)} upper: %{{y:.4g}} {unit} at %{{x:.3g}} Hz"
                 "<extra></extra>",
-            )
-        )
-        fig.add_trace(
-            go.Scatter(
-                x=_lst(f),
-                y=_lst(lower),
-                mode="lines",
-                line={"color": color, "width": 1},
-                fill="tonexty",
-                fillcolor=_rgba(color, 0.55),
-                legendgroup=f"a{lv.alpha}",
-                name=f"α = {_a(lv.alpha)} envelope ({lv.pool_size} points, pool doubling moved "
-                f"it {100 * lv.doubling_change:.2g} %)",
-                hovertemplate=f"α = {_a(lv.alpha)} lower: %{{y:.4g}} {unit} at %{{x:.3g}} Hz"
+            },
+            {
+                "x": _lst(f),
+                "y": _lst(lower),
+                "name": f"α = {_a(lv.alpha)} envelope ({lv.pool_size} points, pool doubling "
+                f"moved it {100 * lv.doubling_change:.2g} %)",
+                "hovertemplate": f"α = {_a(lv.alpha)} lower: %{{y:.4g}} {unit} at %{{x:.3g}} Hz"
                 "<extra></extra>",
-            )
+            },
+            color=color,
+            fillcolor=_rgba(color, 0.55),
+            group=f"a{lv.alpha}",
         )
     if env.nominal:
         fig.add_trace(

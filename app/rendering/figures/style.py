@@ -168,6 +168,28 @@ def _add_cut_segments(
         )
 
 
+def _add_band(
+    fig: go.Figure,
+    upper: dict[str, Any],
+    lower: dict[str, Any],
+    *,
+    color: str,
+    fillcolor: str,
+    group: str,
+) -> None:
+    """One α-level's band of an envelope: the ``upper`` curve (out of the legend), then the
+    ``lower`` one filled up to it, both thin lines of ``color`` in legend group ``group``.
+    ``upper``/``lower`` hold each trace's own properties (``x``, ``y``, ``hovertemplate``,
+    ``name``, ``showlegend``...)."""
+    line = {"color": color, "width": 1}
+    fig.add_trace(go.Scatter(mode="lines", line=line, legendgroup=group, showlegend=False, **upper))
+    fig.add_trace(
+        go.Scatter(
+            mode="lines", line=line, fill="tonexty", fillcolor=fillcolor, legendgroup=group, **lower
+        )
+    )
+
+
 def _show_alpha_legend(i: int, n: int) -> bool:
     """A legend entry per α for up to 12 levels; beyond, about ten of them."""
     return n <= 12 or i == n - 1 or i % math.ceil(n / 10) == 0
