@@ -15,15 +15,57 @@ from app.analysis.part_results import BoundDoc, HistoryPartResult, PropagationDo
 from app.analysis.plan import Part, ProgressCallback
 from app.contract.spec import Spec
 from app.engine.fuzzy import FuzzyNumber
-from app.engine.propagate import propagate
+from app.engine.propagate import BatchModel, Progress, propagate
 
-__all__ = ["bound_targets", "method_options", "run_history_part"]
+__all__ = ["bound_targets", "method_options", "propagate_doc", "run_history_part"]
 
 
 def method_options(spec: Spec) -> dict[str, Any]:
     """The spec's optimizer settings as propagate options (:meth:`OptimizerSpec.propagate_options`),
     the same for every search of a job (history, spectral, influence, the limits' levels)."""
     return spec.optimizer.propagate_options()
+
+
+def propagate_doc(
+    ctx: PartContext,
+    model: BatchModel,
+    targets: Sequence[str],
+    *,
+    inputs: Mapping[str, FuzzyNumber] | None = None,
+    alphas: Sequence[float] | None = None,
+    cross_checks: bool = False,
+    progress: Callable[[Progress], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    on_level: Callable[[float], None] | None = None,
+    warm_start: Mapping[str, Mapping[str, Sequence[Mapping[str, float]]]] | None = None,
+) -> PropagationDoc:
+    """The bounds of ``targets`` at ``alphas`` (default: the spec's α-levels) by
+    :func:`~app.engine.propagate.propagate` of ``model`` over the boxes of ``inputs`` (default:
+    the context's uncertain inputs), as every part searches: the spec's optimizer
+    (:func:`method_options`), no visited points kept, with ``cross_checks`` the spec's Monte Carlo
+    size and seed; the other arguments as in ``propagate``. Returned as the parts' document."""
+    spec = ctx.spec
+    checks: dict[str, Any] = (
+        {"monte_carlo_samples": spec.monte_carlo.samples, "monte_carlo_seed": spec.monte_carlo.seed}
+        if cross_checks
+        else {}
+    )
+    result = propagate(
+        model,
+        ctx.inputs if inputs is None else inputs,
+        spec.alpha_levels if alphas is None else alphas,
+        method=spec.optimizer.method,
+        outputs=list(targets),
+        cross_checks=cross_checks,
+        progress=progress,
+        should_stop=should_stop,
+        on_level=on_level,
+        keep_visited=False,
+        warm_start=warm_start,
+        **checks,
+        **method_options(spec),
+    )
+    return PropagationDoc.model_validate(result.to_dict())
 
 
 def bound_targets(
@@ -43,25 +85,20 @@ def bound_targets(
     of ``inputs`` (the other parameters at their peak values), by the spec's optimizer, without
     envelopes: the searches of a history part, for the extra levels of the limits' bisection
     and for the influence parts. ``warm_start`` as in :func:`~app.engine.propagate.propagate`."""
-    spec = ctx.spec
     if not inputs:
         checker(should_stop)()
         return _crisp_propagation(_values(ctx, {}, targets, threads), targets, alphas)
     progress = report or (lambda f, s: None)
-    result = propagate(
+    return propagate_doc(
+        ctx,
         lambda batch: _values(ctx, batch, targets, threads),
-        inputs,
-        alphas,
-        method=spec.optimizer.method,
-        outputs=list(targets),
-        cross_checks=False,
+        targets,
+        inputs=inputs,
+        alphas=alphas,
         progress=lambda p: progress(p.fraction, f"{label}{p.stage}"),
         should_stop=should_stop,
-        keep_visited=False,
         warm_start=warm_start,
-        **method_options(spec),
     )
-    return PropagationDoc.model_validate(result.to_dict())
 
 
 def _values(
@@ -132,7 +169,6 @@ def run_history_part(
         current[0] = float(alpha)
 
     targets = targets_of(spec, part.outputs)
-    opt = spec.optimizer
     label = ", ".join(part.outputs)
     if not ctx.inputs:
         # Nothing uncertain: every α-level is the same single point.
@@ -145,20 +181,14 @@ def run_history_part(
                 levels[float(a)] = levels[1.0].copy()
         report(1.0, f"history of {label}: done")
     else:
-        result = propagate(
+        prop = propagate_doc(
+            ctx,
             model,
-            ctx.inputs,
-            spec.alpha_levels,
-            method=opt.method,
-            outputs=targets,
-            cross_checks=False,
+            targets,
             progress=lambda p: report(p.fraction, f"history of {label}: {p.stage}"),
             should_stop=should_stop,
             on_level=on_level,
-            keep_visited=False,
-            **method_options(spec),
         )
-        prop = PropagationDoc.model_validate(result.to_dict())
     if not encode:
         return HistoryPartResult(index=part.index, propagation=prop, live_envelopes=levels)
     return HistoryPartResult(

@@ -36,7 +36,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from app.analysis.context import PartContext
-from app.analysis.history_part import bound_targets, method_options
+from app.analysis.history_part import bound_targets, propagate_doc
 from app.analysis.merge import merge_parts
 from app.analysis.part_results import BoundDoc, PropagationDoc
 from app.analysis.plan import ProgressCallback
@@ -233,7 +233,6 @@ def _spectral_bound_targets(
     """The spectral bounds of ``targets`` (``output.statistic``) at ``alphas`` by the spec's
     optimizer (the spectral part's model without its envelopes), warm-started."""
     from app.analysis.spectral_part import spectral_alias, spectral_road, spectral_values
-    from app.engine.propagate import propagate
     from app.engine.spectral import spectral_statistics
 
     spec = ctx.spec
@@ -248,16 +247,12 @@ def _spectral_bound_targets(
         stats = spectral_statistics(values, road, engine_outputs, stats_names, points)
         return {f"{o}.{s}": stats[spectral_alias(o)][s] for o, s in pairs}
 
-    result = propagate(
+    return propagate_doc(
+        ctx,
         model,
-        inputs,
-        alphas,
-        method=spec.optimizer.method,
-        outputs=list(targets),
-        cross_checks=False,
+        targets,
+        inputs=inputs,
+        alphas=alphas,
         should_stop=should_stop,
-        keep_visited=False,
         warm_start=warm_start,
-        **method_options(spec),
     )
-    return PropagationDoc.model_validate(result.to_dict())

@@ -283,18 +283,7 @@ def _point(names: Sequence[str], values: NDArray[np.float64] | Sequence[float]) 
 
 
 def _bound(row: BoundDoc) -> Bound:
-    return Bound(
-        alpha=row.alpha,
-        lower=row.lower,
-        upper=row.upper,
-        argmin=dict(row.argmin),
-        argmax=dict(row.argmax),
-        evaluations=row.evaluations,
-        cross_checks={k: Hull(lower=v[0], upper=v[1]) for k, v in row.cross_checks.items()},
-        proven_miss=dict(row.proven_miss),
-        clamped=dict(row.clamped),
-        restarts=dict(row.restarts),
-    )
+    return Bound(**row.bound_fields(), restarts=dict(row.restarts))
 
 
 def _trace(tr: TraceDoc) -> ConvergenceTrace:

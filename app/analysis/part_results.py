@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 
 from app.contract.codec import decode_array, encode_array
+from app.contract.results import Hull
 from app.engine.search import RunningHull
 
 __all__ = [
@@ -108,6 +109,21 @@ class BoundDoc(_Doc):
     proven_miss: dict[str, str | None] = Field(default_factory=_no_miss)
     clamped: dict[str, bool] = Field(default_factory=lambda: {"lower": False, "upper": False})
     restarts: dict[str, int] = Field(default_factory=lambda: {"lower": 0, "upper": 0})
+
+    def bound_fields(self) -> dict[str, Any]:
+        """The fields of a result's :class:`~app.contract.results.Bound` of this row but
+        ``restarts`` (which a spectral bound leaves out): copies, the cross-checks as ``Hull``s."""
+        return {
+            "alpha": self.alpha,
+            "lower": self.lower,
+            "upper": self.upper,
+            "argmin": dict(self.argmin),
+            "argmax": dict(self.argmax),
+            "evaluations": self.evaluations,
+            "cross_checks": {k: Hull(lower=v[0], upper=v[1]) for k, v in self.cross_checks.items()},
+            "proven_miss": dict(self.proven_miss),
+            "clamped": dict(self.clamped),
+        }
 
 
 class TraceDoc(_Doc):

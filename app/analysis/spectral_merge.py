@@ -12,7 +12,6 @@ from app.analysis.part_results import SpectralEnvelopeDoc, SpectralPartResult
 from app.analysis.spectral_part import spectral_alias, spectral_road
 from app.contract.catalog import OUTPUT_UNITS, statistic_unit
 from app.contract.results import (
-    Hull,
     OutputResult,
     SpectralBound,
     SpectralEnvelope,
@@ -38,17 +37,7 @@ def merge_spectral(
         name, _, stat = target.partition(".")
         bounds = [
             SpectralBound(
-                statistic=stat,
-                unit=statistic_unit(stat, name, "spectral"),
-                alpha=r.alpha,
-                lower=r.lower,
-                upper=r.upper,
-                argmin=dict(r.argmin),
-                argmax=dict(r.argmax),
-                evaluations=r.evaluations,
-                cross_checks={k: Hull(lower=v[0], upper=v[1]) for k, v in r.cross_checks.items()},
-                proven_miss=dict(r.proven_miss),
-                clamped=dict(r.clamped),
+                statistic=stat, unit=statistic_unit(stat, name, "spectral"), **r.bound_fields()
             )
             for r in rows
         ]
@@ -140,21 +129,13 @@ class _Env:
 
     @classmethod
     def of(cls, doc: SpectralEnvelopeDoc, first_half: bool) -> _Env:
-        if first_half:
-            return cls(
-                doc.half_lower.array(),
-                doc.half_upper.array(),
-                doc.half_road_lower.array(),
-                doc.half_road_upper.array(),
-                doc.count,
-            )
-        return cls(
-            doc.lower.array(),
-            doc.upper.array(),
-            doc.road_lower.array(),
-            doc.road_upper.array(),
-            doc.count,
+        arrays = (
+            (doc.half_lower, doc.half_upper, doc.half_road_lower, doc.half_road_upper)
+            if first_half
+            else (doc.lower, doc.upper, doc.road_lower, doc.road_upper)
         )
+        lower, upper, road_lower, road_upper = (a.array() for a in arrays)
+        return cls(lower, upper, road_lower, road_upper, doc.count)
 
     def merge(self, other: _Env) -> None:
         self.lower = np.minimum(self.lower, other.lower)

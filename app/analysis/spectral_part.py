@@ -27,12 +27,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.analysis.context import PartContext, checker
-from app.analysis.history_part import method_options
+from app.analysis.history_part import _crisp_propagation, propagate_doc
 from app.analysis.level_part import _pool_points
 from app.analysis.part_results import (
-    BoundDoc,
     EncodedArray,
-    PropagationDoc,
     SpectralEnvelopeDoc,
     SpectralPartResult,
 )
@@ -131,48 +129,22 @@ def run_spectral_part(
     def on_level(alpha: float) -> None:
         current[0] = float(alpha)
 
-    opt = spec.optimizer
     if not ctx.inputs:
         checker(should_stop)()
         values = model({})
-        prop = PropagationDoc(
-            bounds={
-                t: [
-                    BoundDoc(
-                        alpha=float(a),
-                        lower=float(values[t][0]),
-                        upper=float(values[t][0]),
-                        argmin={},
-                        argmax={},
-                        evaluations=1,
-                    )
-                    for a in sorted(spec.alpha_levels)
-                ]
-                for t in targets
-            },
-            evaluations=1,
-        )
+        prop = _crisp_propagation(values, targets, spec.alpha_levels)
         for a in spec.alpha_levels:
             levels.setdefault(float(a), levels[1.0].copy())
     else:
-        from app.engine.propagate import propagate
-
-        result = propagate(
+        prop = propagate_doc(
+            ctx,
             model,
-            ctx.inputs,
-            spec.alpha_levels,
-            method=opt.method,
-            outputs=targets,
+            targets,
             cross_checks=True,
-            monte_carlo_samples=spec.monte_carlo.samples,
-            monte_carlo_seed=spec.monte_carlo.seed,
             progress=lambda p: report(0.9 * p.fraction, f"spectral: {p.stage}"),
             should_stop=should_stop,
             on_level=on_level,
-            keep_visited=False,
-            **method_options(spec),
         )
-        prop = PropagationDoc.model_validate(result.to_dict())
     # the Sobol pool per α (first half, then the second half)
     half_pool = spec.analysis.envelope_pool
     halves: dict[float, GainEnvelope] = {}
