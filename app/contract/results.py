@@ -25,6 +25,7 @@ from pydantic import (
 
 from app.contract.catalog import HistoryStatisticName, SpectralStatisticName
 from app.contract.codec import decode_array, encode_array
+from app.contract.sections import omit_empty_sections
 
 __all__ = [
     "RESULT_VERSION",
@@ -506,9 +507,4 @@ class AnalysisResult(_Model):
     def _omit_empty(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
         """``limits`` (when the spec has none) and ``design`` (a normal result) are left out,
         so results without them dump as before."""
-        data: dict[str, Any] = handler(self)
-        if data.get("limits") == []:
-            del data["limits"]
-        if data.get("design", 0) is None:
-            del data["design"]
-        return data
+        return omit_empty_sections(handler(self))

@@ -18,7 +18,7 @@ import difflib
 import itertools
 import math
 import typing
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
@@ -36,6 +36,7 @@ from pydantic import (
 )
 
 from app.contract import catalog
+from app.contract.sections import omit_empty_sections
 from app.engine.fuzzy import Crisp, CutsTable, FuzzyNumber, Trapezoidal, Triangular
 from app.engine.road_table import TablePlan, plan_iso8608_table
 from app.engine.search.defaults import SOA, default_polish_evaluations
@@ -52,6 +53,12 @@ Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+def _check_distinct(values: Sequence[object], what: str) -> None:
+    """ValueError ``<what> must be distinct`` where two of ``values`` are equal."""
+    if len(set(values)) != len(values):
+        raise ValueError(f"{what} must be distinct")
 
 
 # --------------------------------------------------------------------------- fuzzy numbers
@@ -332,8 +339,8 @@ class SpectralSpec(_Model):
     @field_validator("statistics")
     @classmethod
     def _unique(cls, v: list[str] | None) -> list[str] | None:
-        if v is not None and len(set(v)) != len(v):
-            raise ValueError("entries must be distinct")
+        if v is not None:
+            _check_distinct(v, "entries")
         return v
 
 
@@ -388,8 +395,7 @@ class AnalysisSpec(_Model):
     @field_validator("modes", "statistics")
     @classmethod
     def _unique(cls, v: list[str]) -> list[str]:
-        if len(set(v)) != len(v):
-            raise ValueError("entries must be distinct")
+        _check_distinct(v, "entries")
         return v
 
     @model_serializer(mode="wrap")
@@ -487,6 +493,24 @@ def history_statistic_available(name: str) -> bool:
     return name in catalog.HISTORY_STATISTICS
 
 
+def _resolved_domain(
+    domain: str | None,
+    statistic: str,
+    history: Collection[str],
+    spectral: Collection[str],
+    modes: Sequence[str],
+) -> str:
+    """Where a statistic is evaluated: ``domain`` if given, else the one domain whose statistics
+    (``history``, ``spectral``) have it, else ``spectral`` if the analysis runs that mode."""
+    if domain is not None:
+        return domain
+    if statistic not in history:
+        return "spectral"
+    if statistic not in spectral:
+        return "history"
+    return "spectral" if "spectral" in modes else "history"
+
+
 class LimitSpec(_Model):
     """A design limit on one statistic of one output: ``lower <= statistic <= upper``.
 
@@ -546,13 +570,9 @@ class LimitSpec(_Model):
 
     def resolved_domain(self, modes: Sequence[str]) -> str:
         """``history`` or ``spectral``: where this limit is evaluated."""
-        if self.domain is not None:
-            return self.domain
-        if self.statistic not in LIMIT_HISTORY_STATISTICS:
-            return "spectral"
-        if self.statistic not in LIMIT_SPECTRAL_STATISTICS:
-            return "history"
-        return "spectral" if "spectral" in modes else "history"
+        return _resolved_domain(
+            self.domain, self.statistic, LIMIT_HISTORY_STATISTICS, LIMIT_SPECTRAL_STATISTICS, modes
+        )
 
 
 def _with_limit_needs(data: Any) -> Any:
@@ -678,13 +698,13 @@ class DesignObjectiveSpec(_Model):
 
     def resolved_domain(self, modes: Sequence[str]) -> str:
         """``spectral`` or ``history`` (see the class docstring)."""
-        if self.domain is not None:
-            return self.domain
-        if self.statistic not in DESIGN_HISTORY_STATISTICS:
-            return "spectral"
-        if self.statistic not in DESIGN_SPECTRAL_STATISTICS:
-            return "history"
-        return "spectral" if "spectral" in modes else "history"
+        return _resolved_domain(
+            self.domain,
+            self.statistic,
+            DESIGN_HISTORY_STATISTICS,
+            DESIGN_SPECTRAL_STATISTICS,
+            modes,
+        )
 
 
 class DesignBudgetSpec(_Model):
@@ -732,8 +752,7 @@ class DesignSpec(_Model):
     @field_validator("constraints")
     @classmethod
     def _distinct(cls, v: list[str]) -> list[str]:
-        if len(set(v)) != len(v):
-            raise ValueError("constraints must be distinct")
+        _check_distinct(v, "constraints")
         return v
 
 
@@ -834,12 +853,7 @@ class Spec(_Model):
     def _omit_empty(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
         """``limits`` (when there are none) and ``design`` (when not given) are left out, so
         specs without them dump as before."""
-        data: dict[str, Any] = handler(self)
-        if data.get("limits") == []:
-            del data["limits"]
-        if data.get("design", 0) is None:
-            del data["design"]
-        return data
+        return omit_empty_sections(handler(self))
 
     @model_validator(mode="after")
     def _design_fits(self) -> Spec:
@@ -901,18 +915,10 @@ class Spec(_Model):
                 raise ValueError(f"{where}.output: {lim.output!r} is not among the outputs")
         return self
 
-    @field_validator("outputs")
+    @field_validator("outputs", "alpha_levels")
     @classmethod
-    def _unique_outputs(cls, v: list[str]) -> list[str]:
-        if len(set(v)) != len(v):
-            raise ValueError("outputs must be distinct")
-        return v
-
-    @field_validator("alpha_levels")
-    @classmethod
-    def _unique_alphas(cls, v: list[float]) -> list[float]:
-        if len(set(v)) != len(v):
-            raise ValueError("alpha levels must be distinct")
+    def _unique(cls, v: list[Any], info: ValidationInfo) -> list[Any]:
+        _check_distinct(v, str(info.field_name).replace("_", " "))  # "outputs", "alpha levels"
         return v
 
     @model_validator(mode="after")
