@@ -8,7 +8,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import minimize
 
 from app.engine.search.box import _as_bounds, _UnitMap
 from app.engine.search.defaults import POLISH_METHODS, _is_int
@@ -120,6 +119,10 @@ class PolishSearch(BestOf, PendingRows):
                     "maxfev": self.budget + 1,
                     "initial_simplex": simplex,
                 }
+            # here, not at import: scipy.optimize costs ~0.36 s to import, and the spec (which
+            # every CLI command loads) imports the search package for its defaults
+            from scipy.optimize import minimize
+
             res = minimize(
                 self._objective, self._u0, method=self.method, bounds=bounds, options=opts
             )
