@@ -335,3 +335,38 @@ def test_printed_report_keeps_every_table_whole(tmp_path: Path, result: Analysis
                 if note != "–":
                     assert _text(note) in page, (caption, note)
     assert "upper from vertex (proven miss)" in " ".join(pages)
+
+
+# --------------------------------------------------------------------------- figures in processes
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs os.fork")
+def test_report_rendered_in_processes_is_the_serial_report(
+    result: AnalysisResult, report: str
+) -> None:
+    """Figures shared by forked children give the same document, byte for byte."""
+    assert render_report(result, workers=3) == report
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs os.fork")
+def test_a_failing_child_loses_no_figure(
+    result: AnalysisResult, report: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A child whose figures fail sends nothing: the parent renders what did not come back."""
+    import os
+
+    import app.rendering.report as rep
+
+    parent = os.getpid()
+    real = rep._render_card
+    rendered_here: list[str] = []
+
+    def card(res: AnalysisResult, name: str) -> rep.FigureCard:
+        if os.getpid() != parent:
+            raise RuntimeError("a child fails")
+        rendered_here.append(name)
+        return real(res, name)
+
+    monkeypatch.setattr(rep, "_render_card", card)
+    assert render_report(result, workers=2) == report
+    assert sorted(rendered_here) == sorted(figure_names(result))

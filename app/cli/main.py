@@ -341,7 +341,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         report_path = out / "report.html"
         bar.stage(f"writing {result_path.name} and {report_path.name}")
         result_path.write_text(result.model_dump_json(), encoding="utf-8")
-        write_report(result, report_path)
+        write_report(result, report_path, workers=workers)
     finally:
         bar.close()
     for name, res in result.outputs.items():

@@ -1,7 +1,7 @@
 """The self-contained HTML report of an :class:`~app.contract.results.AnalysisResult`.
 
 One file that opens offline: plotly.js is embedded once in the head from the installed plotly
-package, every figure of :func:`app.rendering.figures.build_all` is a ``<div>`` with its inline
+package, every figure of :func:`app.rendering.figures.figure_names` is a ``<div>`` with its inline
 script, and a Content-Security-Policy forbids loading anything from elsewhere. Every string that
 comes from the user or the result (the spec name, warnings, input names) is HTML-escaped.
 
@@ -16,10 +16,14 @@ print CSS keeps every table, figure and card whole on a page (``break-inside: av
 
 from __future__ import annotations
 
+import contextlib
 import html
 import json
 import math
+import os
+import pickle
 import re
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,8 +37,9 @@ from app.contract.results import AnalysisResult, Bound, OutputResult
 from app.engine.iso2631 import COMFORT_SCALE
 from app.engine.road import class_wording
 from app.rendering.figures import (
-    build_all,
+    build_figure,
     capitalized,
+    figure_names,
     figure_on_demand,
     input_label,
     is_degenerate,
@@ -45,9 +50,11 @@ from app.rendering.glossary import glossary_html
 
 __all__ = [
     "SECTIONS",
+    "FigureCard",
     "ReportContext",
     "ReportSection",
     "register_section",
+    "render_figure_cards",
     "render_report",
     "report_sections",
     "write_report",
@@ -170,19 +177,38 @@ def _spec_name(result: AnalysisResult) -> str:
 # --------------------------------------------------------------------------- the section registry
 
 
+class FigureCard(NamedTuple):
+    """One figure of the report, rendered: its title and subtitle (printed as HTML, taken out of
+    the plot) and the plot's ``<div>`` with its inline script."""
+
+    title: str
+    subtitle: str
+    div: str
+
+
 @dataclass
 class ReportContext:
-    """What the section renderers share: the result and its figures (built once, on first use)."""
+    """What the section renderers share: the result and its rendered figures (built once, on
+    first use, in ``workers`` processes: see :func:`render_figure_cards`)."""
 
     result: AnalysisResult
-    _figures: dict[str, go.Figure] | None = field(default=None, repr=False)
+    workers: int = 1
+    _names: list[str] | None = field(default=None, repr=False)
+    _cards: dict[str, FigureCard] | None = field(default=None, repr=False)
 
     @property
-    def figures(self) -> dict[str, go.Figure]:
+    def figure_names(self) -> list[str]:
         """Every figure that applies to the result, by name, in report order."""
-        if self._figures is None:
-            self._figures = build_all(self.result)
-        return self._figures
+        if self._names is None:
+            self._names = figure_names(self.result)
+        return self._names
+
+    @property
+    def cards(self) -> dict[str, FigureCard]:
+        """Every figure of :attr:`figure_names`, rendered, by name."""
+        if self._cards is None:
+            self._cards = render_figure_cards(self.result, self.figure_names, self.workers)
+        return self._cards
 
 
 class ReportSection(NamedTuple):
@@ -469,23 +495,94 @@ _SPECTRAL_KINDS = ("spectral-", "frf-", "psd-")
 
 
 def _figures_section(ctx: ReportContext) -> str:
-    return _figure_cards(ctx, [f for f in ctx.figures if not f.startswith(_SPECTRAL_KINDS)])
+    return _figure_cards(ctx, [f for f in ctx.figure_names if not f.startswith(_SPECTRAL_KINDS)])
+
+
+def _render_card(result: AnalysisResult, name: str) -> FigureCard:
+    """The figure ``name`` of ``result`` built and rendered (title and subtitle taken out)."""
+    fig = build_figure(result, name)
+    title, subtitle = _take_title(fig)
+    div = fig.to_html(
+        full_html=False,
+        include_plotlyjs=False,
+        div_id=f"fig-{_slug(name)}",
+        config=_PLOTLY_CONFIG,
+        default_width="100%",
+    )
+    return FigureCard(title, subtitle, div)
+
+
+def render_figure_cards(
+    result: AnalysisResult, names: Sequence[str], workers: int = 1
+) -> dict[str, FigureCard]:
+    """Every figure of ``names`` rendered (:func:`_render_card`), by name in the order given.
+
+    Building Plotly figures is pure Python (the GIL: threads would not help) and most of the
+    report's time, so with ``workers > 1`` (and ``os.fork``, i.e. POSIX) up to ``workers - 1``
+    forked children share the figures with this process: each takes the next figure index from
+    one pipe written before the fork (reads of 2 bytes from a pipe are atomic), and sends its
+    cards back pickled. A fork inherits the result and every imported module, so a child costs
+    milliseconds. The cards do not depend on who rendered them (every figure is a pure function
+    of the result), so the report is byte for byte the serial one. A child that fails or dies
+    only loses its figures: this process renders whatever did not come back, and an exception
+    raised by a figure surfaces from here as in the serial path.
+    """
+    order = list(names)
+    children = min(max(workers, 1), len(order)) - 1
+    if children < 1 or not hasattr(os, "fork") or len(order) >= 1 << 16:
+        return {n: _render_card(result, n) for n in order}
+    tasks_r, tasks_w = os.pipe()
+    os.write(tasks_w, b"".join(k.to_bytes(2, "little") for k in range(len(order))))
+    os.close(tasks_w)
+    os.set_blocking(tasks_r, False)
+
+    def take() -> int | None:
+        try:
+            data = os.read(tasks_r, 2)
+        except BlockingIOError:
+            return None
+        return int.from_bytes(data, "little") if len(data) == 2 else None
+
+    cards: dict[int, FigureCard] = {}
+    kids: list[tuple[int, int]] = []
+    try:
+        for _ in range(children):
+            out_r, out_w = os.pipe()
+            pid = os.fork()
+            if pid == 0:  # the child: render, send, leave without any clean-up of the parent's
+                os.close(out_r)
+                code = 1
+                try:
+                    warnings.simplefilter("ignore")  # stderr's lock may be held by a thread
+                    mine: dict[int, FigureCard] = {}
+                    while (k := take()) is not None:
+                        mine[k] = _render_card(result, order[k])
+                    with os.fdopen(out_w, "wb") as sink:
+                        pickle.dump(mine, sink, protocol=pickle.HIGHEST_PROTOCOL)
+                    code = 0
+                finally:
+                    os._exit(code)
+            os.close(out_w)
+            kids.append((pid, out_r))
+        while (k := take()) is not None:
+            cards[k] = _render_card(result, order[k])
+    finally:
+        os.close(tasks_r)
+        for pid, out_r in kids:
+            with os.fdopen(out_r, "rb") as source:
+                data = source.read()
+            os.waitpid(pid, 0)
+            with contextlib.suppress(Exception):  # a failed child: its figures are rendered below
+                cards.update(pickle.loads(data))
+    return {n: cards[k] if k in cards else _render_card(result, n) for k, n in enumerate(order)}
 
 
 def _figure_cards(ctx: ReportContext, names: Sequence[str]) -> str:
     """The figure cards of ``names`` (in order) with a table of contents."""
     parts, toc = [], []
     for fname in names:
-        fig = ctx.figures[fname]
+        title, subtitle, div = ctx.cards[fname]
         slug = _slug(fname)
-        title, subtitle = _take_title(fig)
-        div = fig.to_html(
-            full_html=False,
-            include_plotlyjs=False,
-            div_id=f"fig-{slug}",
-            config=_PLOTLY_CONFIG,
-            default_width="100%",
-        )
         caption = f"<figcaption class='muted'>{_e(subtitle)}</figcaption>" if subtitle else ""
         card = (
             f"<figure id='sec-{slug}'><h3>{_e(title)}</h3>{caption}"
@@ -542,7 +639,7 @@ def _spectral_section(ctx: ReportContext) -> str:
         "rate; bounded over each α-box by the same search and cross-checks as the history.</p>"
     )
     tables = "".join(f"<section class='card'>{p}</section>" for p in parts)
-    spectral_figs = [f for f in ctx.figures if f.startswith(_SPECTRAL_KINDS)]
+    spectral_figs = [f for f in ctx.figure_names if f.startswith(_SPECTRAL_KINDS)]
     return intro + tables + _figure_cards(ctx, spectral_figs)
 
 
@@ -629,7 +726,9 @@ SECTIONS: list[ReportSection] = [
         lambda ctx: bool(_influence_rows(ctx.result)),
     ),
     ReportSection("spectral", "Frequency domain", _spectral_section, _has_spectral),
-    ReportSection("figures", "Figures", _figures_section, lambda ctx: bool(ctx.figures)),
+    ReportSection(
+        "figures", "Figures", _figures_section, lambda ctx: bool(ctx.figure_names)
+    ),
     ReportSection("specification", "Specification", _spec_section),
 ]
 """The report's sections, in order. Extend with :func:`register_section`."""
@@ -660,10 +759,12 @@ def report_sections(result: AnalysisResult) -> list[str]:
 # --------------------------------------------------------------------------- the document
 
 
-def render_report(result: AnalysisResult) -> str:
-    """The report as one self-contained HTML document (plotly.js inline, nothing external)."""
+def render_report(result: AnalysisResult, *, workers: int = 1) -> str:
+    """The report as one self-contained HTML document (plotly.js inline, nothing external);
+    its figures rendered in ``workers`` processes (:func:`render_figure_cards`; the document
+    does not depend on ``workers``)."""
     name = _spec_name(result)
-    ctx = ReportContext(result)
+    ctx = ReportContext(result, workers)
     shown = [s for s in SECTIONS if s.applies(ctx)]
     body = [f"<h2 id='{_e(s.key)}'>{_e(s.title)}</h2>\n{s.render(ctx)}" for s in shown]
     contents = " · ".join(f"<a href='#{_e(s.key)}'>{_e(s.title)}</a>" for s in shown)
@@ -697,8 +798,8 @@ def render_report(result: AnalysisResult) -> str:
     )
 
 
-def write_report(result: AnalysisResult, path: str | Path) -> Path:
-    """Write :func:`render_report` to ``path`` (UTF-8); returns the path."""
+def write_report(result: AnalysisResult, path: str | Path, *, workers: int = 1) -> Path:
+    """Write :func:`render_report` (with ``workers``) to ``path`` (UTF-8); returns the path."""
     out = Path(path)
-    out.write_text(render_report(result), encoding="utf-8")
+    out.write_text(render_report(result, workers=workers), encoding="utf-8")
     return out
