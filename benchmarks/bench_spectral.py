@@ -15,7 +15,9 @@ start, imports, the analysis, result.json and report.html), wall and CPU time, p
 before the last (``--no-end-to-end`` skips it). Target: <= 2 s.
 
 Run: ``python benchmarks/bench_spectral.py [--batch 4096] [--repeats 7]``.
-The last line is ``spectral_evals_per_s_per_core=<f> ratio_vs_time_domain=<f>``.
+The last line is ``spectral_evals_per_s_per_core=<f> ratio_vs_time_domain=<f> cli_wall_s=<f>``;
+``cli_wall_s`` (the best of 3 runs of ``fuzzyride run preset:paper-spectral`` end to end, in a
+fresh process each) is left out with ``--no-end-to-end``.
 """
 
 from __future__ import annotations
@@ -136,6 +138,7 @@ def main() -> None:
     for name, best, med, rate in rows:
         print(f"{name:44s} {1e3 * best:10.3f} {1e3 * med:12.3f} {rate:12.1f}")
     ratio = spec_rate / td_rate
+    tail = ""
     if not args.no_end_to_end:
         e_best, e_med, e_cpu = end_to_end(3)
         print(
@@ -143,7 +146,8 @@ def main() -> None:
             f"{e_best:.2f} s, median {e_med:.2f} s wall, {e_cpu:.2f} s CPU; load average "
             f"{os.getloadavg()[0]:.2f}"
         )
-    print(f"spectral_evals_per_s_per_core={spec_rate:.1f} ratio_vs_time_domain={ratio:.1f}")
+        tail = f" cli_wall_s={e_best:.3f}"
+    print(f"spectral_evals_per_s_per_core={spec_rate:.1f} ratio_vs_time_domain={ratio:.1f}{tail}")
 
 
 if __name__ == "__main__":

@@ -208,6 +208,42 @@ def test_threaded_parts_stop_when_one_fails() -> None:
         run_parts_in_threads([waiting], 1, lambda f, s: None, should_stop=lambda: True)
 
 
+def test_background_tasks_run_on_a_free_thread_and_are_not_waited_for() -> None:
+    """A thread with no part runs the background tasks while the part runs; a failing one is
+    dropped; one still running when the last part ends does not hold the results back."""
+    import threading
+    import time
+
+    from app.analysis.threaded import run_parts_in_threads
+
+    slow_started = threading.Event()
+    release = threading.Event()
+
+    def part(progress: Any, stop: Any) -> int:
+        assert slow_started.wait(10.0), "the free thread ran no background task"
+        return 7
+
+    def slow() -> None:
+        slow_started.set()
+        release.wait(10.0)
+
+    def bad() -> None:
+        raise RuntimeError("a background failure is not the run's")
+
+    fractions: list[float] = []
+    start = time.perf_counter()
+    try:
+        got = run_parts_in_threads(
+            [part], 2, lambda f, s: fractions.append(f), background=[bad, slow]
+        )
+        took = time.perf_counter() - start
+    finally:
+        release.set()
+    assert got == [7]
+    assert took < 5.0  # not waiting for ``slow``
+    assert fractions[-1] == 1.0  # background tasks do not count in the progress
+
+
 def test_merge_of_separately_run_parts(spec: Spec, result: AnalysisResult) -> None:
     parts = plan_parts(spec)
     docs = [run_part(spec, p) for p in parts]

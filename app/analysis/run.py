@@ -3,8 +3,10 @@ merge."""
 
 from __future__ import annotations
 
+import functools
+import importlib
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Literal
 
 from app.analysis.limits import finish_analysis
@@ -21,6 +23,10 @@ __all__ = ["Parallelism", "run_analysis"]
 _PARTS_SHARE = 0.97
 """Share of the progress bar for the parts; the merge takes the rest."""
 
+_FINISH_MODULES = ("scipy.signal",)
+"""Modules the finish step imports on first use when the spec has a time grid (the road
+summary's Welch PSD estimate): imported by an idle part thread instead (``prefetch``)."""
+
 Parallelism = Literal["threads", "processes"]
 """How ``workers > 1`` run the parts: threads of this process (default: the kernel releases the
 GIL; no start-up, no encoding of the envelopes) or spawned processes."""
@@ -33,16 +39,25 @@ def run_analysis(
     should_stop: Callable[[], bool] | None = None,
     workers: int = 1,
     parallelism: Parallelism = "threads",
+    prefetch: Sequence[str] = (),
 ) -> AnalysisResult:
     """The whole analysis: every part (``workers`` at a time, in threads or processes, see
     :data:`Parallelism`), then the merge and the design limits
     (:func:`~app.analysis.limits.finish_analysis`, the same step as the service's). The result
-    does not depend on ``workers`` nor ``parallelism`` (bit for bit)."""
+    does not depend on ``workers`` nor ``parallelism`` (bit for bit).
+
+    With threads, a part thread that has no part left imports the modules the finish step
+    needs and those named in ``prefetch`` (e.g. the caller's report renderer), while the other
+    threads finish their parts: the imports (pure Python, holding the GIL) overlap the
+    simulations (which release it) instead of following them.
+    """
     start = time.perf_counter()
     parts = plan_parts(spec)
     report = progress or (lambda f, s: None)
     results: list[AnyPartResult]
-    if workers <= 1 or len(parts) <= 1:
+    modules = [*(_FINISH_MODULES if spec.analysis.time_domain else ()), *prefetch]
+    threaded = parallelism == "threads" and workers > 1
+    if not threaded and (workers <= 1 or len(parts) <= 1):
         results = []
         for k, part in enumerate(parts):
 
@@ -58,14 +73,21 @@ def run_analysis(
                     encode=False,
                 )
             )
-    elif parallelism == "threads":
+    elif threaded:
+        # parts in parallel each simulate in one thread; a lone part keeps every kernel thread
+        kernel_threads = None if len(parts) == 1 else 1
 
         def job(
             part: Part,
         ) -> Callable[[ProgressCallback, Callable[[], bool]], AnyPartResult]:
             def fn(prog: ProgressCallback, stop: Callable[[], bool]) -> AnyPartResult:
                 return run_part(
-                    spec, part, progress=prog, should_stop=stop, threads=1, encode=False
+                    spec,
+                    part,
+                    progress=prog,
+                    should_stop=stop,
+                    threads=kernel_threads,
+                    encode=False,
                 )
 
             return fn
@@ -75,6 +97,7 @@ def run_analysis(
             workers,
             lambda f, s: report(_PARTS_SHARE * f, s),
             should_stop,
+            background=[functools.partial(importlib.import_module, m) for m in modules],
         )
     else:
         results = run_parts_in_processes(

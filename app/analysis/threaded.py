@@ -11,6 +11,7 @@ thread for the whole run (a threaded matrix product may sum in another order).
 
 from __future__ import annotations
 
+import contextlib
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
@@ -33,8 +34,15 @@ def run_parts_in_threads(
     workers: int,
     report: Callable[[float, str], None],
     should_stop: Callable[[], bool] | None = None,
+    background: Sequence[Callable[[], object]] = (),
 ) -> list[T]:
     """``fns[k](progress, should_stop)`` of every part in ``workers`` threads; results in order.
+
+    ``background`` tasks (e.g. importing a module the caller needs next) are queued after the
+    parts: a thread that has no part left runs them while the others finish theirs. They do not
+    count in the progress, their results and errors are dropped, and they are not waited for:
+    those not started when the last part ends are cancelled, a running one finishes on its own
+    (an import the caller then does waits for it, by Python's import lock).
 
     Each part reports ``progress(fraction, stage)`` from its thread; the calling thread reports
     ``report(mean fraction, last stage)`` every 0.1 s (so ``report`` is only ever called from
@@ -64,6 +72,8 @@ def run_parts_in_threads(
         pool = ThreadPoolExecutor(max_workers=max(1, workers), thread_name_prefix="part")
         try:
             futures: dict[Future[T], int] = {pool.submit(runner, k): k for k in range(n)}
+            for task in background:
+                pool.submit(_quietly, task, abort)
             pending = set(futures)
             while pending:
                 done, pending = wait(pending, timeout=_POLL_S, return_when=FIRST_COMPLETED)
@@ -86,7 +96,19 @@ def run_parts_in_threads(
         finally:
             if error is not None:
                 abort.set()
-            pool.shutdown(wait=True, cancel_futures=True)
+            # the parts are done (or cancelled and waited for below); background tasks need not be
+            pool.shutdown(wait=False, cancel_futures=True)
+            for fut in futures:
+                if not fut.cancelled():
+                    wait([fut])
     if error is not None:
         raise error
     return [results[k] for k in range(n)]
+
+
+def _quietly(task: Callable[[], object], abort: threading.Event) -> None:
+    """Run a background task unless the run was aborted; its errors are not the run's."""
+    if abort.is_set():
+        return
+    with contextlib.suppress(Exception):  # best effort: whoever needs the result redoes it
+        task()

@@ -317,10 +317,12 @@ class RunProgress:
             self.bar.close()
 
 
+_REPORT_MODULE = "app.rendering.report"
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from app.analysis import run_analysis
     from app.contract.plausibility import plausibility_messages
-    from app.rendering.report import write_report
 
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     if workers < 1:
@@ -336,7 +338,16 @@ def cmd_run(args: argparse.Namespace) -> int:
         kind = "processes" if args.parallelism == "processes" else "threads"
         bar.stage(f"starting {workers} worker {kind}")
     try:
-        result = run_analysis(spec, progress=bar, workers=workers, parallelism=args.parallelism)
+        # the report's modules (Plotly: ~0.3 s) are imported by a part thread with no part left
+        result = run_analysis(
+            spec,
+            progress=bar,
+            workers=workers,
+            parallelism=args.parallelism,
+            prefetch=(_REPORT_MODULE,),
+        )
+        from app.rendering.report import write_report
+
         result_path = out / "result.json"
         report_path = out / "report.html"
         bar.stage(f"writing {result_path.name} and {report_path.name}")

@@ -726,9 +726,7 @@ SECTIONS: list[ReportSection] = [
         lambda ctx: bool(_influence_rows(ctx.result)),
     ),
     ReportSection("spectral", "Frequency domain", _spectral_section, _has_spectral),
-    ReportSection(
-        "figures", "Figures", _figures_section, lambda ctx: bool(ctx.figure_names)
-    ),
+    ReportSection("figures", "Figures", _figures_section, lambda ctx: bool(ctx.figure_names)),
     ReportSection("specification", "Specification", _spec_section),
 ]
 """The report's sections, in order. Extend with :func:`register_section`."""
