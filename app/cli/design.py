@@ -45,7 +45,7 @@ def cmd_design(args: argparse.Namespace) -> int:
     result_path = out / "result.json"
     result_path.write_text(result.model_dump_json(), encoding="utf-8")
     report_path = out / "report.html"
-    write_report(result, report_path)
+    write_report(result, report_path, workers=workers)
     d = result.design
     assert d is not None
     best = ", ".join(f"{k} = {v:.6g}" for k, v in d["best"].items())
