@@ -27,7 +27,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from app.engine.quarter_car import DERIVED_OUTPUT_UNITS, DERIVED_OUTPUTS, QuarterCarParams
 from app.engine.road import MeasuredProfile, unit_iso8608_height
-from app.engine.road_table import DEFAULT_TOLERANCE, Iso8608Table
+from app.engine.road_table import (
+    DEFAULT_TOLERANCE,
+    Iso8608Table,
+    plan_iso8608_table,
+    shared_table,
+)
 from app.engine.simulate import OUTPUT_UNITS as KERNEL_OUTPUT_UNITS
 from app.engine.simulate import OUTPUTS as KERNEL_OUTPUTS
 from app.engine.simulate import SimulationResult, merge_results, simulate
@@ -101,19 +106,19 @@ class Iso8608Road:
         return any(r is not None and r[0] < r[1] for r in (self.w_range, self.velocity_range))
 
     def table(self, base_w: float, base_v: float, dt: float) -> Iso8608Table:
-        """The resampling table over the declared box (a crisp side at its base value)."""
-        w_range = self.w_range or (base_w, base_w)
-        v_range = self.velocity_range or (base_v, base_v)
-        return Iso8608Table(
-            w_range,
-            v_range,
+        """The resampling table over the declared box (a crisp side at its base value), shared
+        by every problem of the process with the same box and settings
+        (:func:`~app.engine.road_table.shared_table`)."""
+        plan = plan_iso8608_table(
+            self.w_range or (base_w, base_w),
+            self.velocity_range or (base_v, base_v),
             self.band,
             self.harmonics,
-            self.seed,
             dt,
             self.duration,
             self.table_tolerance,
         )
+        return shared_table(plan, self.seed)
 
 
 @dataclass(frozen=True)
@@ -209,12 +214,17 @@ class QuarterCarProblem:
         return out
 
     def road_rows(
-        self, values: Mapping[str, NDArray[np.float64]], *, exact: bool = False
+        self,
+        values: Mapping[str, NDArray[np.float64]],
+        *,
+        exact: bool = False,
+        threads: int | None = None,
     ) -> tuple[NDArray[np.float64], NDArray[np.intp], NDArray[np.float64]]:
         """Road rows ``(R, N)`` [m], each variant's row index ``(B,)`` and scale ``(B,)``.
 
         With a resampling table (uncertain shape) and ``exact=False``, the rows of shapes inside
-        the table's box are resampled from it; every other row is synthesized exactly.
+        the table's box are resampled from it (on ``threads`` numba threads, default numba's
+        count); every other row is synthesized exactly.
         """
         shapes = np.stack([values[p] for p in self.road.shape_parameters], axis=1)
         uniq, index = np.unique(shapes, axis=0, return_inverse=True)
@@ -223,8 +233,10 @@ class QuarterCarProblem:
         inside = np.zeros(uniq.shape[0], dtype=bool)
         if table is not None:
             inside = table.covers(uniq[:, 0], uniq[:, 1])
-            if inside.any():
-                rows[inside] = table.rows(uniq[inside, 0], uniq[inside, 1])
+            if inside.all():
+                table.rows(uniq[:, 0], uniq[:, 1], out=rows, threads=threads)
+            elif inside.any():
+                rows[inside] = table.rows(uniq[inside, 0], uniq[inside, 1], threads=threads)
         for r in np.flatnonzero(~inside):
             rows[r] = self._unit(tuple(uniq[r].tolist()))
         return rows, index.reshape(-1).astype(np.intp), self.road.scale(values)
@@ -309,7 +321,7 @@ class QuarterCarProblem:
             c1=values["model.c1"],
             k2=values["model.k2"],
         )
-        rows, index, scale = self.road_rows(values)
+        rows, index, scale = self.road_rows(values, threads=threads)
         derived = [o for o in self.outputs if o in DERIVED_OUTPUTS]
         kernel = [o for o in self.outputs if o not in DERIVED_OUTPUTS]
         if derived and "tire_force" not in kernel:
