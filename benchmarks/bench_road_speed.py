@@ -39,6 +39,7 @@ from app.analysis import run_analysis
 from app.analysis.problem import build_problem
 from app.contract.presets import load_preset
 from app.contract.spec import parse_spec
+from app.engine.road_table import Iso8608Table
 from app.engine.vehicle import QuarterCarProblem
 
 Batch = dict[str, NDArray[np.float64]]
@@ -116,14 +117,15 @@ def main() -> None:
     problems: dict[str, QuarterCarProblem] = {}
     for name, keep in cases.items():
         problem = build_problem(parse_spec(spec_data(keep, args.budget)))
-        t0 = time.perf_counter()
         table = problem.road_table
         if table is not None:
             plan = table.plan
+            t0 = time.process_time()
+            Iso8608Table(plan, problem.road.seed)  # type: ignore[union-attr]
             print(
                 f"{name}: table of {plan.nodes} node(s) in w, {plan.cells} cells of degree "
-                f"{getattr(plan, 'degree', '?')}, built in {time.perf_counter() - t0:.3f} s "
-                f"wall; error bound {plan.error_bound:.2g}"
+                f"{plan.degree}, {table.nbytes / 1e6:.2f} MB, built in "
+                f"{time.process_time() - t0:.3f} s CPU; error bound {plan.error_bound:.2g}"
             )
         problems[name] = problem
         replay(problem, calls[:20], keep)  # warm-up (compilation, caches)

@@ -631,20 +631,8 @@ def synthesize_iso8608(
         PSD at ``n0`` [m³/cycle], > 0 (class C: 256e-6).
     n0 : float
         Reference spatial frequency [cycle/m], > 0 (ISO: 0.1).
-    w : float
-        Waviness exponent [-] (ISO: 2).
-    band : (float, float)
-        Synthesis band ``(n_lo, n_hi)`` [cycle/m], ``0 < n_lo < n_hi``.
-    harmonics : int
-        Number of harmonics ``H`` >= 1.
-    seed : int
-        Seed of the random phases, >= 0.
-    velocity : float
-        Vehicle speed ``v`` [m/s], > 0.
-    dt : float
-        Time step [s], > 0.
-    duration : float
-        Duration [s], >= 0.
+    w, band, harmonics, seed, velocity, dt, duration :
+        As for :func:`unit_iso8608_height` (ISO: ``w = 2``).
 
     Returns
     -------
@@ -810,6 +798,14 @@ class MeasuredProfile:
     # ---- readers and writers
 
     @classmethod
+    def _read(cls, path: Path, distance: list[float], height: list[float]) -> MeasuredProfile:
+        """The profile read from ``path``; an invalid one raises ValueError naming the file."""
+        try:
+            return cls(distance=np.array(distance), height=np.array(height))
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from None
+
+    @classmethod
     def from_csv(cls, path: str | Path) -> MeasuredProfile:
         """Read a profile from a two-column text file ``distance, height`` [m].
 
@@ -859,10 +855,7 @@ class MeasuredProfile:
                 height.append(values[1])
         if not distance:
             raise ValueError(f"{p}: no data rows (expected lines 'distance, height')")
-        try:
-            return cls(distance=np.array(distance), height=np.array(height))
-        except ValueError as exc:
-            raise ValueError(f"{p}: {exc}") from None
+        return cls._read(p, distance, height)
 
     @classmethod
     def from_json(cls, path: str | Path) -> MeasuredProfile:
@@ -920,10 +913,7 @@ class MeasuredProfile:
                 f"{p}: expected an object with 'distance' and 'height' or a list of "
                 f"[distance, height] pairs, got {type(data).__name__}"
             )
-        try:
-            return cls(distance=np.array(distance), height=np.array(height))
-        except ValueError as exc:
-            raise ValueError(f"{p}: {exc}") from None
+        return cls._read(p, distance, height)
 
     def to_csv(self, path: str | Path) -> None:
         """Write the profile as CSV with a ``distance,height`` header (exact round trip)."""

@@ -319,25 +319,25 @@ def _basis_row(
             out[k] += wj * basis[j, k]
 
 
-@njit(cache=True, nogil=True)
-def _rows_serial(
+@njit(cache=True, nogil=True, inline="always")
+def _row(
     coef: NDArray[np.float64],
     basis: NDArray[np.float64],
     weights: NDArray[np.float64],
     step: NDArray[np.float64],
     inv_dx: float,
     out: NDArray[np.float64],
+    r: int,
 ) -> None:  # pragma: no cover - compiled
-    """Every row of ``out`` (``R, N``): from the cells if there are any, else from the basis."""
-    for r in range(out.shape[0]):
-        if coef.shape[0] > 0:
-            _cell_row(coef, weights[r], step[r], inv_dx, out[r])
-        else:
-            _basis_row(basis, weights[r], out[r])
+    """Row ``r`` of ``out`` (``R, N``): from the cells if there are any, else from the basis."""
+    if coef.shape[0] > 0:
+        _cell_row(coef, weights[r], step[r], inv_dx, out[r])
+    else:
+        _basis_row(basis, weights[r], out[r])
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def _rows_parallel(
+def _rows(
     coef: NDArray[np.float64],
     basis: NDArray[np.float64],
     weights: NDArray[np.float64],
@@ -345,12 +345,10 @@ def _rows_parallel(
     inv_dx: float,
     out: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
-    """:func:`_rows_serial` with the rows spread over numba's threads (each row the same code)."""
+    """Every row of ``out``, spread over numba's current thread count (each row the same code;
+    one thread runs them in the calling thread)."""
     for r in prange(out.shape[0]):
-        if coef.shape[0] > 0:
-            _cell_row(coef, weights[r], step[r], inv_dx, out[r])
-        else:
-            _basis_row(basis, weights[r], out[r])
+        _row(coef, basis, weights, step, inv_dx, out, r)
 
 
 def _monomial_matrix(d: int) -> NDArray[np.longdouble]:
@@ -506,29 +504,20 @@ class Iso8608Table:
         wts = np.ascontiguousarray(self.weights(w_a))
         step = np.ascontiguousarray(v_a * self.dt)
         inv_dx = 1.0 / self.plan.dx if self.plan.cells else 0.0
-        n_threads = _thread_count(threads)
-        if n_threads <= 1 or shape[0] < _PARALLEL_ROWS:
-            _rows_serial(self._coef, self._basis, wts, step, inv_dx, out)
-        else:
-            previous = numba.get_num_threads()
+        from app.engine.simulate import _check_threads  # loaded by then: rows feed it
+
+        n_threads = _check_threads(threads)
+        if shape[0] < _PARALLEL_ROWS:
+            n_threads = 1
+        previous = numba.get_num_threads()
+        if n_threads != previous:
             numba.set_num_threads(n_threads)
-            try:
-                _rows_parallel(self._coef, self._basis, wts, step, inv_dx, out)
-            finally:
+        try:
+            _rows(self._coef, self._basis, wts, step, inv_dx, out)
+        finally:
+            if n_threads != previous:
                 numba.set_num_threads(previous)
         return out
-
-
-def _thread_count(threads: int | None) -> int:
-    """``threads`` checked against numba's pool (None: numba's current count)."""
-    limit = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
-    if threads is None:
-        return int(numba.get_num_threads())
-    if isinstance(threads, bool) or not isinstance(threads, int | np.integer):
-        raise ValueError(f"threads must be None or an integer, got {threads!r}")
-    if not 1 <= threads <= limit:
-        raise ValueError(f"threads must be in [1, {limit}], got {threads}")
-    return int(threads)
 
 
 _shared: OrderedDict[tuple[TablePlan, int], Iso8608Table] = OrderedDict()
