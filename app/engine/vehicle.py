@@ -9,9 +9,10 @@ nothing extra.
 
 An uncertain ``road.w`` or ``road.velocity`` changes the shape per variant. When the road is given
 their supports (:attr:`Iso8608Road.w_range`, :attr:`Iso8608Road.velocity_range`), the problem
-builds one :class:`~app.engine.road_table.Iso8608Table` over that box on first use and resamples
-every variant's row from it (``O(p·N)`` per row instead of an ``O(H·N)`` synthesis), within the
-table's stated error bound of the exact synthesis. Without ranges (crisp shape) nothing changes:
+gets one :class:`~app.engine.road_table.Iso8608Table` over that box on first use (built once per
+process, :func:`~app.engine.road_table.shared_table`) and resamples every variant's row from it
+(``O(N·d)`` per row instead of an ``O(H·N)`` synthesis), within the table's stated error bound of
+the exact synthesis. Without ranges (crisp shape) nothing changes:
 the exact synthesis, bit for bit. :meth:`QuarterCarProblem.road_height` always synthesizes exactly
 (it is the reference the results are certified against).
 """
