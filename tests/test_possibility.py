@@ -76,8 +76,12 @@ def _n_greater(c: float) -> float:
     return 1.0 - (c - Y_L) / (Y_P - Y_L)
 
 
+SEARCHES = ["bisection", "interpolation"]
+
+
+@pytest.mark.parametrize("search", SEARCHES)
 @pytest.mark.parametrize("c", [0.5, 1.7, 2.6, 3.0, 3.9, 4.8, 5.6])
-def test_sum_of_triangulars_upper_limit_matches_closed_form(c: float) -> None:
+def test_sum_of_triangulars_upper_limit_matches_closed_form(c: float, search: str) -> None:
     inputs = {"x1": X1, "x2": X2}
     calls: list[float] = []
     ex = exceedance(
@@ -85,6 +89,7 @@ def test_sum_of_triangulars_upper_limit_matches_closed_form(c: float) -> None:
         _coarse(_sum_model, inputs, [0.0, 0.5, 1.0]),
         _propagated_refiner(_sum_model, inputs, calls),
         tolerance=1e-3,
+        search=search,
     )
     assert ex.possibility == pytest.approx(_pi_greater(c), abs=1e-3)
     assert ex.necessity == pytest.approx(_n_greater(c), abs=1e-3)
@@ -101,14 +106,16 @@ def test_sum_of_triangulars_upper_limit_matches_closed_form(c: float) -> None:
         assert ex.alpha_star is None and ex.scenario is None
 
 
+@pytest.mark.parametrize("search", SEARCHES)
 @pytest.mark.parametrize("c", [0.9, 1.5, 2.5, 3.5])
-def test_lower_limit_is_the_mirror(c: float) -> None:
+def test_lower_limit_is_the_mirror(c: float, search: str) -> None:
     """Π(Y < c) = μ(c) on the rising side, N(Y < c) = 1 − Π(Y ≥ c)."""
     inputs = {"x1": X1, "x2": X2}
     ex = exceedance(
         Limit(lower=c),
         _coarse(_sum_model, inputs, [0.0, 1.0]),
         _propagated_refiner(_sum_model, inputs, []),
+        search=search,
     )
     pi = 1.0 if c > Y_P else (0.0 if c <= Y_L else (c - Y_L) / (Y_P - Y_L))
     n = 0.0 if c <= Y_P else (1.0 if c >= Y_U else 1.0 - (Y_U - c) / (Y_U - Y_P))
@@ -144,8 +151,11 @@ def test_non_monotone_alpha_star_between_levels() -> None:
         low = -max((lo_x - 0.3) ** 2, (hi_x - 0.3) ** 2)
         exact.append(Cut(a, low, up))
     assert coarse[1].upper < exact[1].upper  # the vertex hull misses the interior maximum
-    ex = exceedance(Limit(upper=-0.01), exact, _propagated_refiner(model, x, []))
-    assert ex.possibility == pytest.approx(0.8, abs=1e-3)
+    for search in SEARCHES:
+        ex = exceedance(
+            Limit(upper=-0.01), exact, _propagated_refiner(model, x, []), search=search
+        )
+        assert ex.possibility == pytest.approx(0.8, abs=1e-3)
     assert ex.scenario is not None and -((ex.scenario["x"] - 0.3) ** 2) > -0.01
 
 
@@ -167,12 +177,76 @@ def test_monotone_alpha_star_equals_independent_bisection() -> None:
     for _ in range(60):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if f(mid) > 0 else (lo, mid)
+    for search in SEARCHES:
+        ex = exceedance(
+            Limit(upper=U),
+            _coarse(model, inputs, [0.0, 0.5, 1.0]),
+            _propagated_refiner(model, inputs, []),
+            search=search,
+        )
+        assert ex.possibility == pytest.approx(lo, abs=1e-3)
+        assert ex.alpha_bracket is not None
+        assert ex.alpha_bracket[1] - ex.alpha_bracket[0] <= 1e-3
+
+
+def _exact_refiner(
+    upper: Callable[[float], float], calls: list[float]
+) -> Callable[[float, Cut | None, Cut | None], Cut]:
+    def refine(alpha: float, outer: Cut | None, inner: Cut | None) -> Cut:
+        calls.append(alpha)
+        return Cut(alpha, 0.0, upper(alpha))
+
+    return refine
+
+
+@pytest.mark.parametrize("limit", [1.3, 2.05, 3.7])
+def test_interpolation_needs_fewer_refinements_on_a_linear_bound(limit: float) -> None:
+    """upper(α) = 4 − 3α (a cut of a triangular input through y = x): α* = (4 − U)/3. Bisection
+    needs ⌈log2(0.5/1e-3)⌉ = 9 refinements from the levels (0, 0.5, 1); the interpolation search
+    closes the bracket around the line's root in two."""
+    exact = (4.0 - limit) / 3.0
+    counts = {}
+    for search in SEARCHES:
+        calls: list[float] = []
+        ex = exceedance(
+            Limit(upper=limit),
+            [Cut(a, 0.0, 4.0 - 3.0 * a) for a in (0.0, 0.5, 1.0)],
+            _exact_refiner(lambda a: 4.0 - 3.0 * a, calls),
+            search=search,
+        )
+        assert ex.alpha_bracket is not None
+        lo, hi = ex.alpha_bracket
+        assert hi - lo <= 1e-3 and lo <= exact <= hi
+        assert ex.possibility == pytest.approx(exact, abs=5e-4)
+        counts[search] = ex.refinements
+    assert counts["bisection"] == 9
+    assert counts["interpolation"] == 2
+
+
+def test_interpolation_is_safeguarded_on_a_steep_bound() -> None:
+    """A bound that jumps (upper(α) = 10 below α = 0.731, 1 above): the straight line misleads
+    every step, and the bisection steps in between still bring the bracket down within about
+    twice bisection's count."""
+    calls: list[float] = []
+
+    def jump(a: float) -> float:
+        return 10.0 if a < 0.731 else 1.0
+
     ex = exceedance(
-        Limit(upper=U),
-        _coarse(model, inputs, [0.0, 0.5, 1.0]),
-        _propagated_refiner(model, inputs, []),
+        Limit(upper=5.0),
+        [Cut(0.0, 0.0, 10.0), Cut(1.0, 0.0, 1.0)],
+        _exact_refiner(jump, calls),
+        search="interpolation",
     )
-    assert ex.possibility == pytest.approx(lo, abs=1e-3)
+    assert ex.alpha_bracket is not None
+    lo, hi = ex.alpha_bracket
+    assert hi - lo <= 1e-3 and lo < 0.731 <= hi
+    assert ex.refinements <= 2 * 10 + 2
+
+
+def test_unknown_search_is_refused() -> None:
+    with pytest.raises(ValueError, match="search must be"):
+        exceedance(Limit(upper=1.0), [Cut(0.0, 0.0, 2.0)], search="golden")
 
 
 def test_without_refiner_reads_the_levels() -> None:

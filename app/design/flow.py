@@ -6,12 +6,21 @@ the points), numbered globally across generations, so a part is a pure function 
 results of the earlier generations): idempotent, and any number of workers gives the same answer.
 The CLI evaluates a generation's parts in local processes (:func:`run_design`); the service sends
 them as a chord whose callback tells the search and launches the next (:mod:`app.jobs.runner`).
+
+Evaluated designs are cached by their variables: a design the search asks again (SOA re-asks its
+incumbent every generation, and a spiral clipped onto a face of the box repeats its point; the
+spirals of a two-objective run share the box centre) is not evaluated again, its document is the
+earlier one — the same document, since an inner analysis is a pure function of (spec, point), so
+the cache changes no result, only the cost. Only a generation's *fresh* designs (not evaluated
+before, first occurrence in the generation) become parts; :func:`replay_design` rebuilds the
+search, the cache and the part numbering from the stored part results.
 """
 
 from __future__ import annotations
 
+import json
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -24,6 +33,7 @@ from app.engine.design import (
     DesignOutcome,
     DesignSettings,
     Evaluation,
+    OuterSearch,
     best_index,
     optimize_design,
     pareto_indices,
@@ -32,11 +42,14 @@ from app.engine.design import (
 __all__ = [
     "DESIGN_CHUNK",
     "best_spec",
+    "design_key",
     "design_parts",
     "design_section",
     "design_settings",
     "evaluation_of",
     "finish_design",
+    "fresh_rows",
+    "replay_design",
     "run_design",
     "run_design_analysis",
     "run_design_part",
@@ -62,6 +75,33 @@ def design_settings(spec: Spec) -> DesignSettings:
         population=d.population,
         seed=d.seed,
     )
+
+
+DesignKey = tuple[float, ...]
+
+
+def design_key(values: Sequence[float]) -> DesignKey:
+    """The cache key of a design: its variables' values (in the design section's order), exact."""
+    return tuple(float(v) for v in values)
+
+
+def doc_key(spec: Spec, doc: dict[str, Any]) -> DesignKey:
+    """The cache key of a design document."""
+    d = spec.design
+    assert d is not None
+    return design_key([doc["variables"][n] for n in d.variables])
+
+
+def fresh_rows(points: NDArray[np.float64], known: Mapping[DesignKey, Any]) -> list[int]:
+    """The rows of ``points`` to evaluate: not in ``known``, and not a repeat of an earlier row."""
+    seen: set[DesignKey] = set()
+    rows: list[int] = []
+    for i, x in enumerate(points):
+        k = design_key(x)
+        if k not in known and k not in seen:
+            seen.add(k)
+            rows.append(i)
+    return rows
 
 
 def design_parts(spec: Spec, points: NDArray[np.float64], first_index: int) -> list[Part]:
@@ -151,16 +191,21 @@ def run_design(
     local processes; the outcome and every design's document, in ask order."""
     settings = design_settings(spec)
     docs: list[dict[str, Any]] = []
+    known: dict[DesignKey, dict[str, Any]] = {}
+    n_parts = [0]
     spec_json = spec.model_dump(mode="json")
     pool = _LocalPool(workers) if workers > 1 else None
 
     def evaluate(X: NDArray[np.float64]) -> list[Evaluation]:
-        parts = design_parts(spec, X, len(docs))
+        parts = design_parts(spec, X[fresh_rows(X, known)], n_parts[0])
+        n_parts[0] += len(parts)
         if pool is None:
             results = [run_design_part(spec, p) for p in parts]
         else:
             results = pool.map(spec_json, parts)
-        batch = [doc for r in results for doc in r]
+        for doc in (doc for r in results for doc in r):
+            known[doc_key(spec, doc)] = doc
+        batch = [known[design_key(x)] for x in X]
         docs.extend(batch)
         return [evaluation_of(spec, doc) for doc in batch]
 
@@ -170,6 +215,46 @@ def run_design(
         if pool is not None:
             pool.close()
     return outcome, docs
+
+
+def replay_design(
+    spec: Spec, generation: int, fetch: Callable[[int], Sequence[str | None]]
+) -> tuple[int, NDArray[np.float64] | None, list[dict[str, Any]], dict[DesignKey, Any]]:
+    """The state of a design run before ``generation`` from its stored part results:
+    ``(index of the generation's first part, its points or None past the budget, the documents
+    of every earlier generation in ask order, the cache)``. ``fetch(count)`` returns the stored
+    texts of parts ``0..count-1`` (None for a part without a result), a JSON list of documents
+    each. Raises RuntimeError for a missing part, ValueError if the stored designs are not the
+    ones this search asks."""
+    search = OuterSearch(design_settings(spec))
+    known: dict[DesignKey, dict[str, Any]] = {}
+    docs: list[dict[str, Any]] = []
+    texts: list[str | None] = []
+    first = 0
+    for g in range(generation):
+        X = search.ask()
+        if X is None:
+            raise ValueError(f"design generation {g + 1} is past the budget")
+        rows = fresh_rows(X, known)
+        n = len(design_parts(spec, X[rows], first))
+        if len(texts) < first + n:
+            texts = list(fetch(first + n))
+        chunk = texts[first : first + n]
+        missing = [first + i for i, t in enumerate(chunk) if t is None]
+        if missing:
+            raise RuntimeError(
+                f"design part(s) {', '.join(str(i + 1) for i in missing)} gave no result"
+            )
+        stored = [d for t in chunk if t is not None for d in json.loads(t)]
+        if [doc_key(spec, d) for d in stored] != [design_key(X[i]) for i in rows]:
+            raise ValueError("the stored designs are not the ones this search asks")
+        for d in stored:
+            known[doc_key(spec, d)] = d
+        batch = [known[design_key(x)] for x in X]
+        search.tell([evaluation_of(spec, d) for d in batch])
+        docs.extend(batch)
+        first += n
+    return first, search.ask(), docs, known
 
 
 def best_spec(spec: Spec, docs: Sequence[dict[str, Any]]) -> Spec:
@@ -195,7 +280,10 @@ def design_section(
         "feasible": bool(best["feasible"]),
         "method": d.method,
         "designs": len(docs),
-        "evaluations": int(sum(int(doc["evaluations"]) for doc in docs)),
+        # each distinct design once: a repeated one was not evaluated again (module docstring)
+        "evaluations": int(
+            sum(int(doc["evaluations"]) for doc in {doc_key(spec, x): x for x in docs}.values())
+        ),
         "objective_specs": [o.model_dump(mode="json") for o in d.objectives],
         "variable_ranges": {k: list(v) for k, v in d.variables.items()},
         "max_possibility": d.max_possibility,

@@ -6,10 +6,14 @@ cross-checks, which a design search repeats hundreds of times — the robust def
 the box's vertices):
 
 * an objective: its statistic's α-cut at the objective's α; the value is the ``side`` bound;
-* a constraint (a spec ``limits`` entry): its statistic's α-cuts at the spec's α-levels, then the
-  possibility of exceeding by :func:`app.engine.possibility.exceedance` — the same engine
-  function the analysis's limits use — with one more propagated level per bisection step (to 1e-3
-  in α).
+* a constraint (a spec ``limits`` entry): its statistic's α = 0 cut first. A cut that stays
+  inside the limit settles it: the cuts are nested, so no higher level can reach beyond and the
+  possibility of exceeding is exactly 0 (a feasible design costs this one level, not one per spec
+  α-level). Otherwise the α = 1 cut (one evaluation for peaked inputs), then the possibility of
+  exceeding by :func:`app.engine.possibility.exceedance` — the same engine function the
+  analysis's limits use — searched by interpolation on the bound's margin to the limit (one more
+  propagated level per trial, nested between its neighbours; to :data:`POSSIBILITY_TOLERANCE` in
+  α, typically two to four trials where bisection took ten).
 
 Statistics: spectral ones from :func:`app.engine.spectral.spectral_statistics` (microseconds per
 evaluation), history ones (``max``/``min``/``abs_max`` over time, ``rms``) from the batched
@@ -33,7 +37,11 @@ from numpy.typing import NDArray
 from app.contract.spec import Iso8608RoadSpec, Limits, Spec
 from app.engine.possibility import Cut, Limit, exceedance
 
-__all__ = ["crisp_spec", "evaluate_design", "statistic_model"]
+__all__ = ["POSSIBILITY_TOLERANCE", "crisp_spec", "evaluate_design", "statistic_model"]
+
+POSSIBILITY_TOLERANCE = 1e-3
+"""Width in α of the bracket a constraint's possibility of exceeding is searched down to (the
+reported possibility is its midpoint, so within half of it of the supremum)."""
 
 _UNBOUNDED = Limits.unbounded()
 Model = Callable[[Mapping[str, NDArray[np.float64]]], dict[str, Any]]
@@ -154,8 +162,15 @@ def evaluate_design(spec: Spec, point: Mapping[str, float]) -> dict[str, Any]:
     for name in design.constraints:
         lim = _limit_of(spec, name)
         model = statistic_model(crisp, lim.output, lim.statistic, _limit_domain(lim, spec))
-        cuts, n = _cuts(crisp, model, sorted(float(a) for a in spec.alpha_levels))
+        limit = Limit(lower=lim.lower, upper=lim.upper)
+        cuts, n = _cuts(crisp, model, [0.0])
         evaluations += n
+        if limit.exceeded_side(cuts[0].lower, cuts[0].upper) is None:
+            constraints[name] = 0.0  # the α = 0 cut inside the limit: Π = 0 (module docstring)
+            continue
+        top, n = _cuts(crisp, model, [1.0])
+        evaluations += n
+        cuts += top
         cost = [0]
 
         def refine(
@@ -169,8 +184,9 @@ def evaluate_design(spec: Spec, point: Mapping[str, float]) -> dict[str, Any]:
             cost[0] += k
             return extra[0]
 
-        limit = Limit(lower=lim.lower, upper=lim.upper)
-        ex = exceedance(limit, cuts, refine)
+        ex = exceedance(
+            limit, cuts, refine, tolerance=POSSIBILITY_TOLERANCE, search="interpolation"
+        )
         evaluations += cost[0]
         constraints[name] = float(ex.possibility)
         violation += max(0.0, ex.possibility - design.max_possibility)

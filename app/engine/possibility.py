@@ -9,12 +9,25 @@ distribution: ``Π(Y ∈ A) = sup{μ(y) : y ∈ A}``. For a limit ``L ≤ Y ≤ 
   ``1 − sup{α : cut_α ∩ [L, U] ≠ ∅}`` (1 when even the α = 0 cut lies wholly beyond the limit,
   0 as soon as the α = 1 cut meets the safe side).
 
-Both suprema are found by bisection in α between the computed levels, to a stated tolerance, with
-extra cuts computed by a caller-supplied ``refine(alpha, outer, inner)`` (e.g. one more propagation
-level of just that output, warm-started from its neighbours' argmin/argmax). The cuts that come back
-are *nested* here: clipped so that the new cut contains the higher level's and lies inside the lower
-level's, exactly as the propagation nests its levels. So the predicates are monotone in α and the
-bisection is well defined.
+Both suprema are found in α between the computed levels, to a stated tolerance, with extra cuts
+computed by a caller-supplied ``refine(alpha, outer, inner)`` (e.g. one more propagation level of
+just that output, warm-started from its neighbours' argmin/argmax). Two searches give the same
+contract (a bracket of width ≤ ``tolerance``), and differ only in where they place the trial levels:
+
+* ``"bisection"`` (the default): the bracket's midpoint, ``⌈log2(width / tolerance)⌉`` refinements;
+* ``"interpolation"``: a safeguarded secant search on the *margin* of the bounds to the limit (how
+  far a cut reaches beyond it, a continuous quantity whose sign is the predicate): the trial level
+  is the root of the secant through the two known levels nearest the root (regula falsi on the
+  bracket's ends if it leaves the bracket), moved 0.49·tolerance past it, so that a good estimate
+  closes the bracket with the next trial on the other side (two refinements when the bounds are
+  near-linear in α, as a cut of triangular inputs through a smooth model is); a pair of steps
+  that does not halve the bracket is followed by a bisection step, so it never needs much more
+  than twice bisection's count. For callers whose refinement is expensive (a whole propagation
+  per level: the design search's constraints, :mod:`app.design.inner`).
+
+The cuts that come back are *nested* here: clipped so that the new cut contains the higher level's
+and lies inside the lower level's, exactly as the propagation nests its levels. So the predicates
+are monotone in α and the search is well defined.
 
 Contract
 --------
@@ -93,6 +106,16 @@ class Limit:
     def meets_safe_set(self, lo: float, hi: float) -> bool:
         """Whether ``[lo, hi]`` has a point inside ``[lower, upper]``."""
         return (self.upper is None or lo <= self.upper) and (self.lower is None or hi >= self.lower)
+
+    def reach(self, lo: float, hi: float) -> float:
+        """``upper − lo`` and/or ``hi − lower``, the smaller when both sides are set: how far
+        ``[lo, hi]`` reaches into the safe set (``>= 0`` exactly when :meth:`meets_safe_set`)."""
+        m = math.inf
+        if self.upper is not None:
+            m = min(m, self.upper - lo)
+        if self.lower is not None:
+            m = min(m, hi - self.lower)
+        return m
 
     def margin(self, lo: float, hi: float) -> float:
         """``upper − hi`` and/or ``lo − lower``, the smaller when both sides are set."""
@@ -175,10 +198,18 @@ class _Levels:
         self.refinements += 1
         return cut
 
-    def sup(self, holds: Callable[[Cut], bool], tolerance: float) -> tuple[float, float] | None:
+    def sup(
+        self,
+        holds: Callable[[Cut], bool],
+        tolerance: float,
+        score: Callable[[Cut], float] | None = None,
+    ) -> tuple[float, float] | None:
         """Bracket ``(a_true, a_false)`` of ``sup{α : holds(cut_α)}`` for a predicate true at low α
         and false at high α; ``(1, 1)`` if it holds at α = 1, None if it fails at α = 0. Without a
-        refiner, the bracket is that of the known levels (an unknown end counts as undecided)."""
+        refiner, the bracket is that of the known levels (an unknown end counts as undecided).
+        ``score``: a continuous function of the cut, ``> 0`` where ``holds`` and ``< 0`` where not,
+        to place the trial levels by interpolation (module docstring); None: bisection. Only the
+        trial levels depend on it: every decision is ``holds``'s."""
         for end in (0.0, 1.0):
             self.at(end)
         alphas = sorted(self.cuts)
@@ -192,15 +223,58 @@ class _Levels:
             return (1.0, 1.0)
         above = [a for a in alphas if a > a_true]
         a_false = min(above) if above else 1.0
+        widths = [a_false - a_true]
         while a_false - a_true > tolerance and self.refine is not None:
-            mid = 0.5 * (a_true + a_false)
-            cut = self.at(mid)
+            trial = 0.5 * (a_true + a_false)
+            # Safeguard: bisect when the last two steps did not halve the bracket.
+            if score is not None and not (len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]):
+                scored = [(a, score(c)) for a, c in self.cuts.items()]
+                trial = _interpolated_trial(a_true, a_false, scored, tolerance)
+            cut = self.at(trial)
             assert cut is not None
             if holds(cut):
-                a_true = mid
+                a_true = trial
             else:
-                a_false = mid
+                a_false = trial
+            widths.append(a_false - a_true)
         return (a_true, a_false)
+
+
+def _interpolated_trial(
+    a_t: float, a_f: float, scored: Sequence[tuple[float, float]], tolerance: float
+) -> float:
+    """The next trial level of the interpolation search in the bracket ``(a_t, a_f)`` (the
+    predicate holds at ``a_t``, fails at ``a_f``) from the scores of the known levels ``(α,
+    score)``: the root of the secant through the two known levels of least ``|score|`` (nearest
+    the root: a local linear model, superlinear as the trials close in), or, if that root falls
+    outside the bracket, of the straight line through the bracket's ends; then moved
+    ``0.49·tolerance`` towards the farther end (or to ``0.98·tolerance`` from an end when the root
+    is within ``0.9·tolerance`` of it), so that a good estimate closes the bracket with the next
+    trial. The midpoint when nothing can be
+    interpolated (scores not finite or without a sign change across the bracket)."""
+    width = a_f - a_t
+    mid = 0.5 * (a_t + a_f)
+    known = dict(scored)
+    s_t, s_f = known.get(a_t, math.nan), known.get(a_f, math.nan)
+    if not (math.isfinite(s_t) and math.isfinite(s_f)) or not s_t - s_f > 0.0:
+        return mid
+    root = a_t + width * min(max(s_t / (s_t - s_f), 0.0), 1.0)
+    near = sorted((abs(v), a, v) for a, v in scored if math.isfinite(v))[:2]
+    if len(near) == 2 and near[0][2] != near[1][2]:
+        (_, a1, v1), (_, a2, v2) = near
+        secant = a1 - v1 * (a2 - a1) / (v2 - v1)
+        if a_t < secant < a_f:
+            root = secant
+    step, close = 0.49 * tolerance, 0.9 * tolerance
+    if root - a_t <= close:  # root next to an end: a trial just past it closes the bracket
+        trial = a_t + 2.0 * step
+    elif a_f - root <= close:
+        trial = a_f - 2.0 * step
+    else:
+        trial = root + step if a_f - root >= root - a_t else root - step
+    # Strictly inside the bracket (never nearer an end than 0.1 % of its width).
+    edge = 1e-3 * width
+    return min(max(trial, a_t + edge), a_f - edge)
 
 
 def exceedance(
@@ -209,6 +283,7 @@ def exceedance(
     refine: Refine | None = None,
     *,
     tolerance: float = 1e-3,
+    search: str = "bisection",
 ) -> Exceedance:
     """Possibility and necessity of ``Y`` exceeding ``limit``, from its α-cuts (module docstring).
 
@@ -218,13 +293,22 @@ def exceedance(
     cuts : the computed α-cuts of ``Y`` (any order).
     refine : ``refine(alpha, outer, inner) -> Cut``, an extra cut at ``alpha`` (``outer``/``inner``
         the known neighbouring cuts at lower/higher α, for warm starts); None: coarse answer.
-    tolerance : the bracket width in α to bisect down to (> 0).
+    tolerance : the bracket width in α to search down to (> 0).
+    search : where the trial levels go, ``"bisection"`` or ``"interpolation"`` (module
+        docstring); the contract of the answer is the same.
     """
     if not tolerance > 0.0:
         raise ValueError(f"tolerance must be > 0, got {tolerance!r}")
+    if search not in ("bisection", "interpolation"):
+        raise ValueError(f"search must be 'bisection' or 'interpolation', got {search!r}")
     levels = _Levels(cuts, refine)
+    interpolate = search == "interpolation"
 
-    exceed = levels.sup(lambda c: limit.exceeded_side(c.lower, c.upper) is not None, tolerance)
+    exceed = levels.sup(
+        lambda c: limit.exceeded_side(c.lower, c.upper) is not None,
+        tolerance,
+        (lambda c: -limit.margin(c.lower, c.upper)) if interpolate else None,
+    )
     if exceed is None:
         possibility, alpha_star, side, scenario = 0.0, None, None, None
     else:
@@ -238,7 +322,11 @@ def exceedance(
             side = limit.exceeded_side(c.lower, c.upper)
             scenario = dict(c.argmax if side == "upper" else c.argmin)
 
-    safe = levels.sup(lambda c: limit.meets_safe_set(c.lower, c.upper), tolerance)
+    safe = levels.sup(
+        lambda c: limit.meets_safe_set(c.lower, c.upper),
+        tolerance,
+        (lambda c: limit.reach(c.lower, c.upper)) if interpolate else None,
+    )
     if safe is None:
         necessity = 1.0
     else:

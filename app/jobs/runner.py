@@ -348,12 +348,13 @@ class JobRunner:
         if job is None or spec is None or fence is None:
             return outcome
         try:
-            from app.design.flow import design_parts, run_design_part
+            from app.design.flow import design_parts, fresh_rows, run_design_part
 
-            first, X, _ = self._design_state(job_id, spec, generation)
+            first, X, _, known = self._design_state(job_id, spec, generation)
             if X is None:
                 raise RuntimeError(f"design generation {generation + 1} is past the budget")
-            part = next(p for p in design_parts(spec, X, first) if p.index == index)
+            fresh = X[fresh_rows(X, known)]
+            part = next(p for p in design_parts(spec, fresh, first) if p.index == index)
             docs = run_design_part(spec, part)
             text = json.dumps(docs)
             self._write(lambda: self.store.put_part_result(job_id, index, text, fence=fence))
@@ -363,24 +364,16 @@ class JobRunner:
 
     def _design_state(
         self, job_id: str, spec: Spec, generation: int
-    ) -> tuple[int, Any, list[dict[str, Any]]]:
+    ) -> tuple[int, Any, list[dict[str, Any]], dict[Any, Any]]:
         """(index of the generation's first part, its points or None, the stored documents of
-        every earlier generation in ask order)."""
-        from app.design.flow import DESIGN_CHUNK, design_settings, evaluation_of
-        from app.engine.design import generation_sizes, next_batch
+        every earlier generation in ask order, the cache of evaluated designs): see
+        :func:`app.design.flow.replay_design`."""
+        from app.design.flow import replay_design
 
-        settings = design_settings(spec)
-        sizes = generation_sizes(settings)[:generation]
-        first = sum(-(-s // DESIGN_CHUNK) for s in sizes)
-        texts = self._retry(lambda: self.store.part_results(job_id, first)) if first else []
-        missing = [i for i, t in enumerate(texts) if t is None]
-        if missing:
-            raise RuntimeError(
-                f"design part(s) {', '.join(str(i + 1) for i in missing)} gave no result"
-            )
-        docs = [d for t in texts if t is not None for d in json.loads(t)]
-        X = next_batch(settings, [evaluation_of(spec, d) for d in docs])
-        return first, X, docs
+        def fetch(count: int) -> list[str | None]:
+            return self._retry(lambda: self.store.part_results(job_id, count))
+
+        return replay_design(spec, generation, fetch)
 
     def _design_generation(
         self,
@@ -390,7 +383,7 @@ class JobRunner:
         dispatch_design: DesignDispatch | None,
         fence: Fence,
     ) -> str:
-        from app.design.flow import design_parts, finish_design, run_design_analysis
+        from app.design.flow import design_parts, finish_design, fresh_rows, run_design_analysis
 
         if dispatch_design is None:  # no workers to spread over: the whole design here
             self._write(lambda: self.store.update(job_id, JobUpdate(parts=1), fence=fence))
@@ -400,10 +393,14 @@ class JobRunner:
                 should_stop=self._stop_check(job_id),
             )
             return self._complete(job_id, result, fence)
-        first, X, docs = self._design_state(job_id, spec, generation)
+        first, X, docs, known = self._design_state(job_id, spec, generation)
+        while X is not None and not fresh_rows(X, known):
+            # every design of this generation was evaluated before: no parts, the next one
+            generation += 1
+            first, X, docs, known = self._design_state(job_id, spec, generation)
         budget = spec.design.budget.designs if spec.design else 1
         if X is not None:
-            parts = design_parts(spec, X, first)
+            parts = design_parts(spec, X[fresh_rows(X, known)], first)
             stage = f"design generation {generation + 1}: {len(docs)} of {budget} designs done"
             update = JobUpdate(parts=first + len(parts), stage=stage)
             self._write(lambda: self.store.update(job_id, update, fence=fence))
