@@ -245,6 +245,107 @@ def test_inner_evaluation_is_json_and_exact() -> None:
     assert doc["feasible"] and doc["variables"] == {"model.c1": 1000.0}
 
 
+def _stroke_doc(c1_bound: float = 1500.0) -> tuple[dict[str, Any], float]:
+    """The design doc with the working-space constraint whose worst case (m1, m2 at their cut's
+    upper ends) reaches the limit exactly at ``c1 = c1_bound``; and the limit (m)."""
+    limit = math.sqrt(Q * (M1[2] + M2[2]) / (2 * c1_bound))
+    doc = design_doc(constraints=["stroke"], budget={"designs": 40})
+    doc["limits"] = [
+        {
+            "name": "stroke",
+            "output": "working_space",
+            "statistic": "rms",
+            "upper": limit,
+            "domain": "spectral",
+        }
+    ]
+    doc["analysis"] = {"modes": ["spectral"]}
+    return doc, limit
+
+
+@pytest.mark.parametrize("c1", [1100.0, 1300.0, 1450.0, 1600.0])
+def test_constraint_possibility_matches_closed_form(c1: float) -> None:
+    """Π(σ_ws > L) = sup{α : σ_ws at the α-cut's worst corner > L}: with σ_ws² = Q·M/(2·c1) and
+    the upper end of the cut of M = m1 + m2, M(α) = (m1_hi + m2_hi) − α·(m1_hi − m1_peak +
+    m2_hi − m2_peak), the root is α* = (M(0) − 2·c1·L²/Q) / (M(0) − M(1)), clipped to [0, 1]. The
+    interpolation search must land within its tolerance (1e-3, plus the band truncation), and a
+    design whose α = 0 worst case stays inside costs one propagated level only."""
+    doc, limit = _stroke_doc()
+    spec = parse_spec(doc)
+    m0, m_peak = M1[2] + M2[2], M1[1] + M2[1]
+    exact = min(max((m0 - 2 * c1 * limit**2 / Q) / (m0 - m_peak), 0.0), 1.0)
+    out = evaluate_design(spec, {"model.c1": c1})
+    assert out["constraints"]["stroke"] == pytest.approx(exact, abs=2e-3)
+    assert out["feasible"] == (exact == 0.0)
+    if exact > 0.0:
+        assert out["violation"] > 0.0
+    else:
+        alone = evaluate_design(parse_spec(design_doc()), {"model.c1": c1})
+        assert 0 < out["evaluations"] - alone["evaluations"] <= alone["evaluations"]
+
+
+def test_repeated_designs_are_taken_from_the_cache(monkeypatch: pytest.MonkeyPatch) -> None:
+    """SOA re-asks its incumbent: such a design is evaluated once, and its document is exactly what
+    a fresh evaluation gives (the cache changes no result)."""
+    import app.design.flow as flow
+
+    spec = parse_spec(design_doc(budget={"designs": 40}))
+    calls: list[float] = []
+    real = flow.evaluate_design
+
+    def counted(s: Spec, point: dict[str, float]) -> dict[str, Any]:
+        calls.append(point["model.c1"])
+        return real(s, point)
+
+    monkeypatch.setattr(flow, "evaluate_design", counted)
+    _, docs = run_design(spec)
+    xs = [d["variables"]["model.c1"] for d in docs]
+    assert len(docs) == 40 and len(calls) == len(set(xs)) < len(xs)
+    assert sorted(calls) == sorted(set(xs))
+    repeated = next(x for x in xs if xs.count(x) > 1)
+    fresh = real(spec, {"model.c1": repeated})
+    assert all(d == fresh for d in docs if d["variables"]["model.c1"] == repeated)
+    section = design_section(spec, docs)
+    assert section["evaluations"] == sum(
+        {d["variables"]["model.c1"]: d["evaluations"] for d in docs}.values()
+    )
+
+
+def test_replay_from_stored_parts_gives_the_local_run() -> None:
+    """The service's way (each generation's fresh designs as parts, stored as JSON texts; the next
+    generation rebuilt from them by :func:`replay_design`) gives exactly the local run's documents;
+    a missing part or a foreign design is refused."""
+    import json
+
+    from app.design.flow import design_parts, fresh_rows, replay_design, run_design_part
+
+    doc, _ = _stroke_doc()
+    spec = parse_spec(doc)
+    _, local = run_design(spec)
+    store: list[str | None] = []
+
+    def fetch(count: int) -> list[str | None]:
+        return store[:count] + [None] * (count - len(store))
+
+    generation = 0
+    while True:
+        first, X, docs, known = replay_design(spec, generation, fetch)
+        assert first == len(store)
+        if X is None:
+            break
+        for part in design_parts(spec, X[fresh_rows(X, known)], first):
+            store.append(json.dumps(run_design_part(spec, part)))
+        generation += 1
+    assert docs == local
+    assert len(store) < len(local)  # the repeated designs made no parts
+    with pytest.raises(RuntimeError, match="gave no result"):
+        replay_design(spec, 2, lambda n: [None] * n)
+    forged = json.loads(store[0] or "[]")
+    forged[0]["variables"]["model.c1"] += 1.0
+    with pytest.raises(ValueError, match="not the ones"):
+        replay_design(spec, 1, lambda n: [json.dumps(forged), *store[1:n]])
+
+
 def _errors(doc: dict[str, Any]) -> list[dict[str, str]]:
     with pytest.raises(ValidationError) as exc:
         parse_spec(doc)
