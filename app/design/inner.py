@@ -15,6 +15,10 @@ the box's vertices):
   propagated level per trial, nested between its neighbours; to :data:`POSSIBILITY_TOLERANCE` in
   α, typically two to four trials where bisection took ten).
 
+The first cuts of all the quantities at one α (each objective's at its α, every constraint's at
+α = 0) come from one propagation with one output per quantity: their searches share the model
+calls (one spectral-statistics call, or one batched simulation, per round of the lockstep).
+
 Statistics: spectral ones from :func:`app.engine.spectral.spectral_statistics` (microseconds per
 evaluation), history ones (``max``/``min``/``abs_max`` over time, ``rms``) from the batched
 simulator (each evaluation a whole simulation: they cost what they cost).
@@ -66,49 +70,83 @@ def _spectral_points(spec: Spec) -> int:
     return DEFAULT_POINTS
 
 
-def statistic_model(spec: Spec, output: str, statistic: str, domain: str) -> Model:
-    """``model(batch) -> {"y": values}``: the statistic of ``output`` at every point of the batch
-    (the spec's other parameters at their peak values)."""
+Quantity = tuple[str, str, str]
+"""A statistic of an output in a domain: ``(output, statistic, "spectral" | "history")``."""
+
+
+def quantities_model(spec: Spec, quantities: Mapping[str, Quantity]) -> Model:
+    """``model(batch) -> {name: values}``: each named quantity at every point of the batch (the
+    spec's other parameters at their peak values), all spectral ones from one
+    :func:`~app.engine.spectral.spectral_statistics` call and all history ones from one batched
+    simulation."""
     peak = spec.peak_values()
-    if domain == "spectral":
+    spectral = {k: q for k, q in quantities.items() if q[2] == "spectral"}
+    history = {k: q for k, q in quantities.items() if q[2] != "spectral"}
+    parts: list[Model] = []
+    if spectral:
         from app.engine.spectral import SpectralRoad, spectral_statistics
 
         assert isinstance(spec.road, Iso8608RoadSpec)
         road = SpectralRoad((spec.road.band[0], spec.road.band[1]), spec.road.duration)
         points = _spectral_points(spec)
+        outputs = list(dict.fromkeys(q[0] for q in spectral.values()))
+        statistics = list(dict.fromkeys(q[1] for q in spectral.values()))
 
-        def spectral(batch: Mapping[str, NDArray[np.float64]]) -> dict[str, Any]:
+        def spectral_model(batch: Mapping[str, NDArray[np.float64]]) -> dict[str, Any]:
             size = len(next(iter(batch.values()))) if batch else 1
             values = {k: np.full(size, v) for k, v in peak.items()}
             values.update({k: np.asarray(v, dtype=np.float64) for k, v in batch.items()})
-            stats = spectral_statistics(values, road, [output], [statistic], points)
-            return {"y": stats[output][statistic]}
+            stats = spectral_statistics(values, road, outputs, statistics, points)
+            return {k: stats[o][st] for k, (o, st, _) in spectral.items()}
 
-        return spectral
-    from app.analysis.problem import build_problem
+        parts.append(spectral_model)
+    if history:
+        from app.analysis.problem import build_problem
 
-    problem = build_problem(spec)
+        problem = build_problem(spec)
 
-    def history(batch: Mapping[str, NDArray[np.float64]]) -> dict[str, Any]:
-        res = problem.simulate(batch, envelope=False, threads=1)
-        lo, hi = np.asarray(res.minimum[output]), np.asarray(res.maximum[output])
-        if statistic == "max":
-            return {"y": hi}
-        if statistic == "min":
-            return {"y": lo}
-        if statistic == "abs_max":
-            return {"y": np.maximum(np.abs(lo), np.abs(hi))}
-        return {"y": np.asarray(res.rms[output])}
+        def history_model(batch: Mapping[str, NDArray[np.float64]]) -> dict[str, Any]:
+            res = problem.simulate(batch, envelope=False, threads=1)
+            out: dict[str, Any] = {}
+            for k, (output, statistic, _) in history.items():
+                lo, hi = np.asarray(res.minimum[output]), np.asarray(res.maximum[output])
+                if statistic == "max":
+                    out[k] = hi
+                elif statistic == "min":
+                    out[k] = lo
+                elif statistic == "abs_max":
+                    out[k] = np.maximum(np.abs(lo), np.abs(hi))
+                else:
+                    out[k] = np.asarray(res.rms[output])
+            return out
 
-    return history
+        parts.append(history_model)
+
+    def model(batch: Mapping[str, NDArray[np.float64]]) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for part in parts:
+            out.update(part(batch))
+        return {k: out[k] for k in quantities}
+
+    return model
 
 
-def _cuts(spec: Spec, model: Model, alphas: list[float]) -> tuple[list[Cut], int]:
-    """The α-cuts of the model's ``y`` at ``alphas`` by the spec's optimizer."""
+def statistic_model(spec: Spec, output: str, statistic: str, domain: str) -> Model:
+    """``model(batch) -> {"y": values}``: the statistic of ``output`` at every point of the batch
+    (the spec's other parameters at their peak values)."""
+    return quantities_model(spec, {"y": (output, statistic, domain)})
+
+
+def _level_cuts(
+    spec: Spec, model: Model, alphas: list[float], names: list[str]
+) -> tuple[dict[str, list[Cut]], int]:
+    """The α-cuts of the model's outputs ``names`` at ``alphas`` by the spec's optimizer (one
+    propagation: the searches of all outputs share its model calls)."""
     inputs = spec.uncertain_parameters()
     if not inputs:
-        v = float(np.asarray(model({})["y"])[0])
-        return [Cut(float(a), v, v, {}, {}, 1) for a in alphas], 1
+        values = model({})
+        point = {n: float(np.asarray(values[n])[0]) for n in names}
+        return {n: [Cut(float(a), point[n], point[n], {}, {}, 1) for a in alphas] for n in names}, 1
     from app.engine.propagate import propagate
 
     opt = spec.optimizer
@@ -118,16 +156,25 @@ def _cuts(spec: Spec, model: Model, alphas: list[float]) -> tuple[list[Cut], int
         inputs,
         alphas,
         method=opt.method,
-        outputs=["y"],
+        outputs=names,
         cross_checks=False,
         keep_visited=False,
         **options,
     )
-    cuts = [
-        Cut(b.alpha, b.lower, b.upper, dict(b.argmin), dict(b.argmax), b.evaluations)
-        for b in res.bounds["y"]
-    ]
+    cuts = {
+        n: [
+            Cut(b.alpha, b.lower, b.upper, dict(b.argmin), dict(b.argmax), b.evaluations)
+            for b in res.bounds[n]
+        ]
+        for n in names
+    }
     return cuts, int(res.evaluations)
+
+
+def _cuts(spec: Spec, model: Model, alphas: list[float]) -> tuple[list[Cut], int]:
+    """The α-cuts of the model's ``y`` at ``alphas`` by the spec's optimizer."""
+    cuts, n = _level_cuts(spec, model, alphas, ["y"])
+    return cuts["y"], n
 
 
 def _limit_of(spec: Spec, name: str) -> Any:
@@ -150,24 +197,36 @@ def evaluate_design(spec: Spec, point: Mapping[str, float]) -> dict[str, Any]:
     assert design is not None, "evaluate_design needs a spec with a design section"
     crisp = crisp_spec(spec, point)
     modes = list(spec.analysis.modes)
+    # The first cut of every quantity (an objective's at its α, a constraint's at α = 0), one
+    # propagation per distinct α for all of them (shared model calls).
+    limits = {name: _limit_of(spec, name) for name in design.constraints}
+    first: dict[str, tuple[Quantity, float]] = {}
+    for i, obj in enumerate(design.objectives):
+        q = (obj.output, obj.statistic, obj.resolved_domain(modes))
+        first[f"objective {i}"] = (q, float(obj.alpha))
+    for name, lim in limits.items():
+        first[f"constraint {name}"] = ((lim.output, lim.statistic, _limit_domain(lim, spec)), 0.0)
     evaluations = 0
-    objectives: list[float] = []
-    for obj in design.objectives:
-        model = statistic_model(crisp, obj.output, obj.statistic, obj.resolved_domain(modes))
-        cuts, n = _cuts(crisp, model, [float(obj.alpha)])
+    cut_of: dict[str, Cut] = {}
+    for alpha in sorted({a for _, a in first.values()}):
+        keys = [k for k, (_, a) in first.items() if a == alpha]
+        model = quantities_model(crisp, {k: first[k][0] for k in keys})
+        level, n = _level_cuts(crisp, model, [alpha], keys)
         evaluations += n
-        objectives.append(cuts[0].upper if obj.side == "upper" else cuts[0].lower)
+        cut_of.update({k: level[k][0] for k in keys})
+    objectives: list[float] = []
+    for i, obj in enumerate(design.objectives):
+        c = cut_of[f"objective {i}"]
+        objectives.append(c.upper if obj.side == "upper" else c.lower)
     constraints: dict[str, float] = {}
     violation = 0.0
-    for name in design.constraints:
-        lim = _limit_of(spec, name)
-        model = statistic_model(crisp, lim.output, lim.statistic, _limit_domain(lim, spec))
+    for name, lim in limits.items():
         limit = Limit(lower=lim.lower, upper=lim.upper)
-        cuts, n = _cuts(crisp, model, [0.0])
-        evaluations += n
+        cuts = [cut_of[f"constraint {name}"]]
         if limit.exceeded_side(cuts[0].lower, cuts[0].upper) is None:
             constraints[name] = 0.0  # the α = 0 cut inside the limit: Π = 0 (module docstring)
             continue
+        model = statistic_model(crisp, *first[f"constraint {name}"][0])
         top, n = _cuts(crisp, model, [1.0])
         evaluations += n
         cuts += top

@@ -188,6 +188,7 @@ class JobRunner:
         self.store_retry_s = store_retry_s
         self.lease_s = lease_s
         self.debug_fault = debug_fault
+        self._design_memo: tuple[tuple[str, int], Any] | None = None
 
     # ----------------------------------------------------------------- entry points
 
@@ -370,10 +371,19 @@ class JobRunner:
         :func:`app.design.flow.replay_design`."""
         from app.design.flow import replay_design
 
+        key = (job_id, generation)
+        if self._design_memo is not None and self._design_memo[0] == key:
+            return self._design_memo[1]
+
         def fetch(count: int) -> list[str | None]:
             return self._retry(lambda: self.store.part_results(job_id, count))
 
-        return replay_design(spec, generation, fetch)
+        state = replay_design(spec, generation, fetch)
+        # The earlier generations' results are complete and final once a generation runs (its
+        # chord was sent after them), so this process's next part of the same generation
+        # reuses the replay instead of reading and replaying every earlier generation again.
+        self._design_memo = (key, state)
+        return state
 
     def _design_generation(
         self,
