@@ -6,8 +6,10 @@ damper ``model.c1`` designed over [500, 6000] N·s/m to minimise the α = 0 wors
 ISO 2631-1 weighted RMS sprung-mass acceleration, subject to the worst-case RMS working space
 staying at most 0.02 m (a spectral ``limits`` entry, possibility of exceeding ≤ 0), by SOA over
 200 designs (20 generations of 10); each design's inner analysis is the robust bound search with
-16 points × 40 iterations (the objective at α = 0, the constraint at α = 0, 0.5, 1 plus its
-possibility bisection near the constraint's boundary).
+16 points × 40 iterations (the objective and the constraint at α = 0 in one propagation; for a
+design beyond the constraint's boundary, its α = 1 cut and the interpolation search of its
+possibility of exceeding, :mod:`app.design.inner`). A design the search asks again is not
+evaluated again (:mod:`app.design.flow`'s cache), so fewer than 200 inner analyses run.
 
 Each run starts its own redis-server, ``n`` Celery workers of concurrency 1 (the integration
 tests' helpers, ``tests/integration/support.py``) and the live API; one small design job first
@@ -16,7 +18,11 @@ warms every worker process (imports, numba), then the timed job: wall time from
 analysis, its figures and report: what a user waits for). The best designs of both runs must be
 equal (determinism whatever the number of workers), or the benchmark fails.
 
-Run: ``python benchmarks/bench_design.py [--designs 200]``; the last line is
+Then, in this process, the inner analyses alone: every distinct design of the timed run evaluated
+once more by :func:`app.design.evaluate_design` (no queue, no store), reported as
+``inner_s_per_design`` (the mean) with their count; ``--no-inner`` skips it.
+
+Run: ``python benchmarks/bench_design.py [--designs 200] [--no-inner]``; the last line is
 ``designs=<n> wall_1_worker_s=<f> wall_2_workers_s=<f> speedup=<f>``.
 """
 
@@ -124,9 +130,25 @@ def measure(n_workers: int, designs: int, folder: Path) -> tuple[float, Any]:
         redis.stop()
 
 
+def inner_seconds(designs: int, evaluated: list[dict[str, Any]]) -> tuple[float, int]:
+    """Mean wall time (s) of one inner analysis over the distinct designs of ``evaluated``, in
+    this process (one warm-up evaluation first), and their count."""
+    from app.contract.spec import parse_spec
+    from app.design import evaluate_design
+
+    spec = parse_spec(bench_spec(designs))
+    points = list({tuple(e["variables"].items()): e["variables"] for e in evaluated}.values())
+    evaluate_design(spec, points[0])  # imports, numba
+    t0 = time.perf_counter()
+    for point in points:
+        evaluate_design(spec, point)
+    return (time.perf_counter() - t0) / len(points), len(points)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--designs", type=int, default=200)
+    p.add_argument("--no-inner", action="store_true", help="skip the in-process inner timing")
     args = p.parse_args()
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
     with tempfile.TemporaryDirectory(prefix="bench-design-") as tmp:
@@ -137,6 +159,10 @@ def main() -> None:
     if d1["best"] != d2["best"] or d1["evaluated"] != d2["evaluated"]:
         raise SystemExit("the best design depends on the number of workers")
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
+    print(f"best={d1['best']} objectives={d1['objectives']} constraints={d1['constraints']}")
+    if not args.no_inner:
+        per, n = inner_seconds(args.designs, d1["evaluated"])
+        print(f"inner_s_per_design={per:.3f} distinct_designs={n}", flush=True)
     print(
         f"designs={d1['designs']} wall_1_worker_s={wall1:.2f} wall_2_workers_s={wall2:.2f} "
         f"speedup={wall1 / wall2:.2f}"

@@ -17,7 +17,7 @@ import pytest
 import scipy.linalg as sl
 from pydantic import ValidationError
 
-from app.contract.spec import Spec, estimate_cost, format_errors, parse_spec
+from app.contract.spec import Limits, Spec, estimate_cost, format_errors, parse_spec
 from app.design import design_section, evaluate_design, run_design
 from app.engine.design import (
     DesignSettings,
@@ -344,6 +344,42 @@ def test_replay_from_stored_parts_gives_the_local_run() -> None:
     forged[0]["variables"]["model.c1"] += 1.0
     with pytest.raises(ValueError, match="not the ones"):
         replay_design(spec, 1, lambda n: [json.dumps(forged), *store[1:n]])
+
+
+def test_job_runner_generations_on_two_workers_give_the_local_run() -> None:
+    """The runner's design loop (chord callbacks and parts) on an in-memory store, the parts of
+    each generation alternating between two runners (two worker processes, each with its own
+    replay memo): the same documents as the local run, one part per fresh design."""
+    import json
+
+    from app.jobs.memory_store import MemoryJobStore, MemoryQueue
+    from app.jobs.model import JobStatus
+    from app.jobs.runner import JobRunner
+    from app.jobs.service import JobService
+
+    doc, _ = _stroke_doc()
+    spec = parse_spec(doc)
+    _, local = run_design(spec)
+    store = MemoryJobStore()
+    service = JobService(store, MemoryQueue(), limits=Limits.unbounded(), max_attempts=3)
+    job, _ = service.submit(doc)
+    workers = [JobRunner(store, progress_interval_s=0.0) for _ in range(2)]
+    sent: list[list[int]] = []
+
+    def dispatch(job_id: str, generation: int, indices: list[int]) -> None:
+        sent.append(indices)
+        for k, i in enumerate(indices):
+            assert workers[k % 2].run_design_part(job_id, generation, i) == "done"
+        workers[len(sent) % 2].design_step(job_id, generation + 1, dispatch)
+
+    assert workers[0].start(job.id, dispatch_design=dispatch).startswith("dispatched")
+    done = store.get(job.id)
+    assert done is not None and done.status == JobStatus.SUCCEEDED
+    result = json.loads(store.get_artifact(job.id, "result") or "{}")
+    assert result["design"] == design_section(spec, local)
+    indices = [i for chunk in sent for i in chunk]
+    assert indices == list(range(len(indices)))
+    assert len(indices) == len({d["variables"]["model.c1"] for d in local}) < len(local)
 
 
 def _errors(doc: dict[str, Any]) -> list[dict[str, str]]:
