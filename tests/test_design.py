@@ -138,13 +138,13 @@ def test_unconstrained_optimum_within_one_percent() -> None:
     assert len(section["evaluated"]) == 200 and section["pareto"]
 
 
-@pytest.mark.skipif("limits" not in Spec.model_fields, reason="needs the spec's limits")
-def test_constraint_moves_optimum_to_its_boundary() -> None:
-    # σ_ws² = Q·M/(2 c1) is largest at M max: the worst corner is m1 max, m2 max.
-    m_worst = M1[2] + M2[2]
-    c1_bound = 1500.0
-    limit = math.sqrt(Q * m_worst / (2 * c1_bound))  # so that c1 >= Q·M/(2·limit²) = 1500
-    doc = design_doc(constraints=["stroke"])
+def _stroke_doc(
+    c1_bound: float = 1500.0, designs: int = 40, modes: list[str] | None = None
+) -> tuple[dict[str, Any], float]:
+    """The design doc with the working-space constraint whose worst case (m1, m2 at their cut's
+    upper ends) reaches the limit exactly at ``c1 = c1_bound``; and the limit (m)."""
+    limit = math.sqrt(Q * (M1[2] + M2[2]) / (2 * c1_bound))
+    doc = design_doc(constraints=["stroke"], budget={"designs": designs})
     doc["limits"] = [
         {
             "name": "stroke",
@@ -154,7 +154,17 @@ def test_constraint_moves_optimum_to_its_boundary() -> None:
             "domain": "spectral",
         }
     ]
-    doc["analysis"] = {"modes": ["history", "spectral"], "history_parts": 1}
+    modes = modes or ["spectral"]
+    doc["analysis"] = {"modes": modes, **({"history_parts": 1} if "history" in modes else {})}
+    return doc, limit
+
+
+@pytest.mark.skipif("limits" not in Spec.model_fields, reason="needs the spec's limits")
+def test_constraint_moves_optimum_to_its_boundary() -> None:
+    # σ_ws² = Q·M/(2 c1) is largest at M max: the worst corner is m1 max, m2 max.
+    m_worst = M1[2] + M2[2]
+    # the limit is such that c1 >= Q·M/(2·limit²) = 1500
+    doc, limit = _stroke_doc(1500.0, designs=200, modes=["history", "spectral"])
     spec = parse_spec(doc)
     exact = Q * m_worst / (2 * limit**2)
     outcome, docs = run_design(spec)
@@ -243,24 +253,6 @@ def test_inner_evaluation_is_json_and_exact() -> None:
         math.sqrt(closed_acc2(m1, m2, 1000.0, k2)), rel=1e-4
     )
     assert doc["feasible"] and doc["variables"] == {"model.c1": 1000.0}
-
-
-def _stroke_doc(c1_bound: float = 1500.0) -> tuple[dict[str, Any], float]:
-    """The design doc with the working-space constraint whose worst case (m1, m2 at their cut's
-    upper ends) reaches the limit exactly at ``c1 = c1_bound``; and the limit (m)."""
-    limit = math.sqrt(Q * (M1[2] + M2[2]) / (2 * c1_bound))
-    doc = design_doc(constraints=["stroke"], budget={"designs": 40})
-    doc["limits"] = [
-        {
-            "name": "stroke",
-            "output": "working_space",
-            "statistic": "rms",
-            "upper": limit,
-            "domain": "spectral",
-        }
-    ]
-    doc["analysis"] = {"modes": ["spectral"]}
-    return doc, limit
 
 
 @pytest.mark.parametrize("c1", [1100.0, 1300.0, 1450.0, 1600.0])

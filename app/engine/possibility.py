@@ -107,16 +107,6 @@ class Limit:
         """Whether ``[lo, hi]`` has a point inside ``[lower, upper]``."""
         return (self.upper is None or lo <= self.upper) and (self.lower is None or hi >= self.lower)
 
-    def reach(self, lo: float, hi: float) -> float:
-        """``upper − lo`` and/or ``hi − lower``, the smaller when both sides are set: how far
-        ``[lo, hi]`` reaches into the safe set (``>= 0`` exactly when :meth:`meets_safe_set`)."""
-        m = math.inf
-        if self.upper is not None:
-            m = min(m, self.upper - lo)
-        if self.lower is not None:
-            m = min(m, hi - self.lower)
-        return m
-
     def margin(self, lo: float, hi: float) -> float:
         """``upper − hi`` and/or ``lo − lower``, the smaller when both sides are set."""
         m = math.inf
@@ -325,7 +315,8 @@ def exceedance(
     safe = levels.sup(
         lambda c: limit.meets_safe_set(c.lower, c.upper),
         tolerance,
-        (lambda c: limit.reach(c.lower, c.upper)) if interpolate else None,
+        # how far the cut reaches into the safe set: >= 0 exactly when it meets it
+        (lambda c: limit.margin(c.upper, c.lower)) if interpolate else None,
     )
     if safe is None:
         necessity = 1.0
