@@ -37,6 +37,7 @@ import hashlib
 import json
 import time
 from collections.abc import Callable, Mapping
+from dataclasses import KW_ONLY, dataclass
 from typing import Any, ParamSpec, TypeVar
 
 import redis
@@ -44,7 +45,7 @@ import redis.exceptions
 
 from app.jobs.errors import QueueFullError, StoreUnavailableError
 from app.jobs.model import FINISHED, Job, JobStatus
-from app.jobs.ports import Fence, JobUpdate, Reaped, clamp_fraction, finish_sources
+from app.jobs.ports import Fence, JobOutcome, JobUpdate, ProgressUpdate, Reaped, Submission
 
 __all__ = ["RedisJobStore", "encode_value", "job_fields", "job_from_fields", "make_redis"]
 
@@ -342,23 +343,21 @@ def make_redis(url: str, *, socket_timeout: float = 2.0, connect_timeout: float 
     )
 
 
+@dataclass(eq=False, repr=False)  # no repr: the client's could name its credentials
 class RedisJobStore:
-    """:class:`app.jobs.ports.JobStore` on Redis."""
+    """:class:`app.jobs.ports.JobStore` on Redis: ``client`` (see :func:`make_redis`), the keys'
+    ``prefix``, and how long a finished job, an Idempotency-Key and a part's result are kept
+    (seconds)."""
 
-    def __init__(
-        self,
-        client: Any,
-        *,
-        prefix: str = "fuzzyride",
-        job_ttl_s: int = 30 * 24 * 3600,
-        idempotency_ttl_s: int = 24 * 3600,
-        part_ttl_s: int = 7 * 24 * 3600,
-    ) -> None:
-        self.client = client
-        self.prefix = prefix
-        self.job_ttl_s = job_ttl_s
-        self.idempotency_ttl_s = idempotency_ttl_s
-        self.part_ttl_s = part_ttl_s
+    client: Any
+    _: KW_ONLY
+    prefix: str = "fuzzyride"
+    job_ttl_s: int = 30 * 24 * 3600
+    idempotency_ttl_s: int = 24 * 3600
+    part_ttl_s: int = 7 * 24 * 3600
+
+    def __post_init__(self) -> None:
+        client = self.client
         self._create = client.register_script(_PRELUDE + _CREATE)
         self._begin = client.register_script(_PRELUDE + _BEGIN)
         self._progress = client.register_script(_PRELUDE + _PROGRESS)
@@ -409,14 +408,8 @@ class RedisJobStore:
         self.client.ping()
 
     @_translate
-    def create(
-        self,
-        job: Job,
-        spec_json: str,
-        idempotency_key: str | None = None,
-        *,
-        max_queued: int | None = None,
-    ) -> tuple[str, bool]:
+    def create(self, new: Submission, *, max_queued: int | None = None) -> tuple[str, bool]:
+        job, idempotency_key = new.job, new.idempotency_key
         fields: list[str] = []
         for k, v in job_fields(job).items():
             fields += [k, v]
@@ -432,7 +425,7 @@ class RedisJobStore:
             args=[
                 job.id,
                 repr(job.created_at),
-                spec_json,
+                new.spec_json,
                 self.idempotency_ttl_s,
                 "1" if idempotency_key else "0",
                 max(max_queued or 0, 0),
@@ -534,16 +527,8 @@ class RedisJobStore:
 
     @_translate
     def report_progress(
-        self,
-        job_id: str,
-        fraction: float,
-        stage: str,
-        part: int | None,
-        n_parts: int,
-        *,
-        fence: Fence | None = None,
+        self, job_id: str, progress: ProgressUpdate, *, fence: Fence | None = None
     ) -> bool:
-        fraction = clamp_fraction(fraction)
         return bool(
             self._progress(
                 keys=[
@@ -553,10 +538,10 @@ class RedisJobStore:
                 ],
                 args=[
                     *self._fence_args(fence),
-                    -1 if part is None else part,
-                    max(n_parts, 1),
-                    repr(fraction),
-                    stage[:500],
+                    -1 if progress.part is None else progress.part,
+                    progress.n_parts,
+                    repr(progress.fraction),
+                    progress.stage,
                     repr(time.time()),
                 ],
             )
@@ -568,23 +553,15 @@ class RedisJobStore:
         return status != JobStatus.RUNNING.value
 
     @_translate
-    def finish(
-        self,
-        job_id: str,
-        status: JobStatus,
-        update: JobUpdate | None = None,
-        *,
-        from_statuses: frozenset[JobStatus] | None = None,
-        fence: Fence | None = None,
-    ) -> bool:
-        allowed = sorted(s.value for s in finish_sources(status, from_statuses))
-        pairs = _pairs(update)
+    def finish(self, job_id: str, outcome: JobOutcome, *, fence: Fence | None = None) -> bool:
+        allowed = sorted(s.value for s in outcome.sources)
+        pairs = _pairs(outcome.update)
         return bool(
             self._finish(
                 keys=[*self._all_keys(job_id), self.queued_key],
                 args=[
                     *self._fence_args(fence),
-                    status.value,
+                    outcome.status.value,
                     repr(time.time()),
                     self.job_ttl_s,
                     len(allowed),

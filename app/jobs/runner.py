@@ -38,6 +38,7 @@ import signal
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import KW_ONLY, dataclass, field
 from types import TracebackType
 from typing import Any, TypeVar
 
@@ -46,7 +47,7 @@ from app.contract.spec import Limits, Spec, estimate_cost, parse_spec
 from app.jobs import artifacts
 from app.jobs.errors import StoreUnavailableError
 from app.jobs.model import Job, JobStatus
-from app.jobs.ports import BUSY, Fence, JobStore, JobUpdate
+from app.jobs.ports import BUSY, Fence, JobOutcome, JobStore, JobUpdate, ProgressUpdate
 
 __all__ = ["JobRunner", "LeaseKeeper", "SupersededError", "describe_error"]
 
@@ -102,20 +103,20 @@ class _Throttle:
         return False
 
 
+@dataclass(eq=False)
 class LeaseKeeper:
     """Renews a slot's lease from a daemon thread every ``lease_s / 3`` seconds while the work
     runs (as a context manager). :attr:`lost` turns true when the store says the attempt no
     longer holds the slot; while the store is unreachable it retries every second."""
 
-    def __init__(self, store: JobStore, job_id: str, fence: Fence, lease_s: float | None) -> None:
-        self.store = store
-        self.job_id = job_id
-        self.fence = fence
-        self.lease_s = lease_s
-        self.lost = False
-        self.renewals = 0
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+    store: JobStore
+    job_id: str
+    fence: Fence
+    lease_s: float | None
+    lost: bool = field(default=False, init=False)
+    renewals: int = field(default=0, init=False)
+    _stop: threading.Event = field(default_factory=threading.Event, init=False, repr=False)
+    _thread: threading.Thread | None = field(default=None, init=False, repr=False)
 
     def _run(self) -> None:
         assert self.lease_s
@@ -156,6 +157,7 @@ class LeaseKeeper:
             self._thread.join(timeout=5)
 
 
+@dataclass(eq=False)
 class JobRunner:
     """Runs jobs from the store; one instance per worker process.
 
@@ -166,29 +168,19 @@ class JobRunner:
     never set in production).
     """
 
-    def __init__(
-        self,
-        store: JobStore,
-        *,
-        max_attempts: int = 3,
-        split_min_evaluations: int = 200_000,
-        progress_interval_s: float = 0.25,
-        cancel_check_interval_s: float = 0.2,
-        soft_time_limit_s: float | None = None,
-        store_retry_s: float = 120.0,
-        lease_s: float | None = None,
-        debug_fault: str | None = None,
-    ) -> None:
-        self.store = store
-        self.max_attempts = max_attempts
-        self.split_min_evaluations = split_min_evaluations
-        self.progress_interval_s = progress_interval_s
-        self.cancel_check_interval_s = cancel_check_interval_s
-        self.soft_time_limit_s = soft_time_limit_s
-        self.store_retry_s = store_retry_s
-        self.lease_s = lease_s
-        self.debug_fault = debug_fault
-        self._design_memo: tuple[tuple[str, int], Any] | None = None
+    store: JobStore
+    _: KW_ONLY
+    max_attempts: int = 3
+    split_min_evaluations: int = 200_000
+    progress_interval_s: float = 0.25
+    cancel_check_interval_s: float = 0.2
+    soft_time_limit_s: float | None = None
+    store_retry_s: float = 120.0
+    lease_s: float | None = None
+    debug_fault: str | None = None
+    _design_memo: tuple[tuple[str, int], Any] | None = field(
+        default=None, init=False, repr=False
+    )
 
     # ----------------------------------------------------------------- entry points
 
@@ -415,7 +407,7 @@ class JobRunner:
             update = JobUpdate(parts=first + len(parts), stage=stage)
             self._write(lambda: self.store.update(job_id, update, fence=fence))
             with contextlib.suppress(StoreUnavailableError):
-                self.store.report_progress(job_id, 0.9 * len(docs) / budget, stage, None, 1)
+                self.store.report_progress(job_id, ProgressUpdate(0.9 * len(docs) / budget, stage))
             dispatch_design(job_id, generation, [p.index for p in parts])
             self._release(job_id, fence)
             return f"dispatched design generation {generation + 1}"
@@ -442,7 +434,7 @@ class JobRunner:
                 return
             with contextlib.suppress(StoreUnavailableError):
                 self.store.report_progress(
-                    job_id, 0.9 + 0.07 * fraction, f"best design: {stage}", None, 1
+                    job_id, ProgressUpdate(0.9 + 0.07 * fraction, f"best design: {stage}")
                 )
 
         return progress
@@ -450,7 +442,7 @@ class JobRunner:
     def fail(self, job_id: str, message: str) -> None:
         """Fail a job from outside the task (e.g. the hard time limit killed its process)."""
         try:
-            self.store.finish(job_id, JobStatus.FAILED, _failure(message))
+            self.store.finish(job_id, _failure(message))
         except StoreUnavailableError:
             log.exception("could not mark job %s failed", job_id)
 
@@ -482,8 +474,8 @@ class JobRunner:
                 f"gave up after {self.max_attempts} attempts: the worker process running this "
                 "job was lost every time (killed, out of memory or shut down)"
             )
-            failure = JobUpdate(error=message, stage="failed", attempts=self.max_attempts)
-            self._retry(lambda: self.store.finish(job_id, JobStatus.FAILED, failure))
+            failure = _failure(message, attempts=self.max_attempts)
+            self._retry(lambda: self.store.finish(job_id, failure))
             return None, None, None, "failed: too many attempts"
         text = self._retry(lambda: self.store.spec_json(job_id))
         if text is None:
@@ -524,17 +516,14 @@ class JobRunner:
         except Exception as exc:  # the result stands; the API draws them on demand later
             log.exception("figures or report of job %s failed", job_id)
             warnings.append(f"the figures or the report could not be drawn: {describe_error(exc)}")
-        done = self._retry(
-            lambda: self.store.finish(
-                job_id,
-                JobStatus.SUCCEEDED,
-                JobUpdate(
-                    progress=1.0, stage="done", evaluations=result.evaluations, warnings=warnings
-                ),
-                from_statuses=frozenset({JobStatus.RUNNING}),
-                fence=fence,
-            )
+        success = JobOutcome(
+            JobStatus.SUCCEEDED,
+            JobUpdate(
+                progress=1.0, stage="done", evaluations=result.evaluations, warnings=warnings
+            ),
+            from_statuses=frozenset({JobStatus.RUNNING}),
         )
+        done = self._retry(lambda: self.store.finish(job_id, success, fence=fence))
         if done:
             self._release(job_id, fence)
         return "succeeded" if done else "finished after it was cancelled, deleted or taken over"
@@ -550,9 +539,7 @@ class JobRunner:
         message = describe_error(exc, self.soft_time_limit_s)
         log.warning("job %s failed: %s", job_id, message, exc_info=exc)
         fence = keeper.fence if keeper is not None else None
-        self._retry(
-            lambda: self.store.finish(job_id, JobStatus.FAILED, _failure(message), fence=fence)
-        )
+        self._retry(lambda: self.store.finish(job_id, _failure(message), fence=fence))
         return f"failed: {message}"
 
     def _release(self, job_id: str, fence: Fence) -> None:
@@ -586,9 +573,8 @@ class JobRunner:
             text = f"{prefix}: {stage}" if prefix else stage
             # The analysis itself is the first 95 %; merging and the figures follow.
             with contextlib.suppress(StoreUnavailableError):  # best effort; the work goes on
-                self.store.report_progress(
-                    job_id, 0.95 * fraction, text, part, n_parts, fence=fence
-                )
+                update = ProgressUpdate(0.95 * fraction, text, part, n_parts)
+                self.store.report_progress(job_id, update, fence=fence)
 
         return progress
 
@@ -623,8 +609,9 @@ class JobRunner:
                 delay = min(delay * 2, 5.0)
 
 
-def _failure(message: str) -> JobUpdate:
-    return JobUpdate(error=message, stage="failed")
+def _failure(message: str, attempts: int | None = None) -> JobOutcome:
+    """A job failed with ``message`` (and, if given, its ``attempts`` set)."""
+    return JobOutcome(JobStatus.FAILED, JobUpdate(error=message, stage="failed", attempts=attempts))
 
 
 def _is_cancelled(exc: BaseException) -> bool:

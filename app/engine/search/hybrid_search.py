@@ -2,30 +2,24 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any
+from dataclasses import replace
 
 import numpy as np
-from numpy.typing import ArrayLike
 
-from app.engine.search.box import _as_bounds, box_vertices
 from app.engine.search.defaults import (
     POLISH_METHODS,
-    SOA,
     _is_int,
-    check_soa_options,
     default_polish_evaluations,
 )
 from app.engine.search.fixed import FixedSearch
-from app.engine.search.hull import BestOf, Incumbent
 from app.engine.search.polish import PolishSearch
-from app.engine.search.protocol import FloatArray, History, Search
-from app.engine.search.spiral import SpiralSearch
+from app.engine.search.protocol import FloatArray, Search
+from app.engine.search.spiral import SpiralProblem, SpiralSearch, _SpiralStages
 
 __all__ = ["HybridSearch"]
 
 
-class HybridSearch(BestOf):
+class HybridSearch(_SpiralStages):
     """Vertices, then SOA started from the best vertex, then a bounded local polish.
 
     Stage 1 evaluates the ``2^d`` box corners (or takes them pre-evaluated: ``vertices=(V, fV)``,
@@ -35,42 +29,19 @@ class HybridSearch(BestOf):
     :class:`PolishSearch` (``polish_method``, Nelder-Mead by default) from the SOA's best point
     with at most ``polish_evaluations`` rows (default ``200·(d + 1)``). The corners settle
     monotone dependences exactly, the spiral finds the basin of an interior or mixed optimum, the
-    polish converges into it; the best of all stages is kept.
+    polish converges into it; the best of all stages is kept. ``problem`` is the spiral's
+    (:class:`SpiralSearch`; its ``starts`` go into the SOA's initial population).
     """
 
     def __init__(
         self,
-        lower: ArrayLike,
-        upper: ArrayLike,
+        problem: SpiralProblem,
         *,
-        maximize: bool = False,
-        rng: np.random.Generator,
-        points: int = SOA.points,
-        contraction: float = SOA.contraction,
-        angle: float = SOA.angle,
-        dispersion: float = SOA.dispersion,
-        max_iterations: int = SOA.max_iterations,
-        tolerance: float = SOA.tolerance,
-        starts: Sequence[ArrayLike] = (),
         polish_evaluations: int | None = None,
         polish_method: str = "Nelder-Mead",
         vertices: tuple[FloatArray, FloatArray] | None = None,
     ) -> None:
-        check_soa_options(points, contraction, angle, dispersion, max_iterations, tolerance)
-        lo, hi = _as_bounds(lower, upper)
-        self.d = lo.size
-        self._lo, self._hi = lo, hi
-        self.maximize = maximize
-        self._soa_kw: dict[str, Any] = {
-            "rng": rng,
-            "points": points,
-            "contraction": contraction,
-            "angle": angle,
-            "dispersion": dispersion,
-            "max_iterations": max_iterations,
-            "tolerance": tolerance,
-        }
-        self._starts = [np.asarray(s, dtype=np.float64) for s in starts]
+        super().__init__(problem)
         budget = (
             default_polish_evaluations(self.d) if polish_evaluations is None else polish_evaluations
         )
@@ -82,17 +53,12 @@ class HybridSearch(BestOf):
             )
         self.polish_evaluations = int(budget)
         self.polish_method = polish_method
-        self._best = Incumbent(maximize)
-        self.nfev = 0
-        self._base = 0  # nfev of finished stages
-        self.history = History()
-        self.message = ""
         self._soa: SpiralSearch | None = None
         self._polish: PolishSearch | None = None
         self._vertex: FixedSearch | None = None
         self._stage = "vertex"
         if vertices is None:
-            self._vertex = FixedSearch(box_vertices(lo, hi), maximize=maximize, stage="vertex")
+            self._vertex = self._vertex_stage()
         else:
             V, fV = vertices
             self._best.update(np.asarray(V, dtype=np.float64), fV)
@@ -104,9 +70,7 @@ class HybridSearch(BestOf):
         starts = [*self._starts]
         if self._best.x is not None:
             starts.append(self._best.x)
-        self._soa = SpiralSearch(
-            self._lo, self._hi, maximize=self.maximize, starts=starts, **self._soa_kw
-        )
+        self._soa = SpiralSearch(replace(self._problem, starts=starts))
         self._stage = "soa"
 
     def _start_polish(self) -> None:
