@@ -17,7 +17,7 @@ import pytest
 import scipy.linalg as sl
 from pydantic import ValidationError
 
-from app.contract.spec import Spec, estimate_cost, format_errors, parse_spec
+from app.contract.spec import Limits, Spec, estimate_cost, format_errors, parse_spec
 from app.design import design_section, evaluate_design, run_design
 from app.engine.design import (
     DesignSettings,
@@ -131,13 +131,13 @@ def test_unconstrained_optimum_within_one_percent() -> None:
     assert len(section["evaluated"]) == 200 and section["pareto"]
 
 
-@pytest.mark.skipif("limits" not in Spec.model_fields, reason="needs the spec's limits")
-def test_constraint_moves_optimum_to_its_boundary() -> None:
-    # σ_ws² = Q·M/(2 c1) is largest at M max: the worst corner is m1 max, m2 max.
-    m_worst = M1[2] + M2[2]
-    c1_bound = 1500.0
-    limit = math.sqrt(Q * m_worst / (2 * c1_bound))  # so that c1 >= Q·M/(2·limit²) = 1500
-    doc = design_doc(constraints=["stroke"])
+def _stroke_doc(
+    c1_bound: float = 1500.0, designs: int = 40, modes: list[str] | None = None
+) -> tuple[dict[str, Any], float]:
+    """The design doc with the working-space constraint whose worst case (m1, m2 at their cut's
+    upper ends) reaches the limit exactly at ``c1 = c1_bound``; and the limit (m)."""
+    limit = math.sqrt(Q * (M1[2] + M2[2]) / (2 * c1_bound))
+    doc = design_doc(constraints=["stroke"], budget={"designs": designs})
     doc["limits"] = [
         {
             "name": "stroke",
@@ -147,7 +147,17 @@ def test_constraint_moves_optimum_to_its_boundary() -> None:
             "domain": "spectral",
         }
     ]
-    doc["analysis"] = {"modes": ["history", "spectral"], "history_parts": 1}
+    modes = modes or ["spectral"]
+    doc["analysis"] = {"modes": modes, **({"history_parts": 1} if "history" in modes else {})}
+    return doc, limit
+
+
+@pytest.mark.skipif("limits" not in Spec.model_fields, reason="needs the spec's limits")
+def test_constraint_moves_optimum_to_its_boundary() -> None:
+    # σ_ws² = Q·M/(2 c1) is largest at M max: the worst corner is m1 max, m2 max.
+    m_worst = M1[2] + M2[2]
+    # the limit is such that c1 >= Q·M/(2·limit²) = 1500
+    doc, limit = _stroke_doc(1500.0, designs=200, modes=["history", "spectral"])
     spec = parse_spec(doc)
     exact = Q * m_worst / (2 * limit**2)
     outcome, docs = run_design(spec)
@@ -233,6 +243,125 @@ def test_inner_evaluation_is_json_and_exact() -> None:
         math.sqrt(closed_acc2(m1, m2, 1000.0, k2)), rel=1e-4
     )
     assert doc["feasible"] and doc["variables"] == {"model.c1": 1000.0}
+
+
+@pytest.mark.parametrize("c1", [1100.0, 1300.0, 1450.0, 1600.0])
+def test_constraint_possibility_matches_closed_form(c1: float) -> None:
+    """Π(σ_ws > L) = sup{α : σ_ws at the α-cut's worst corner > L}: with σ_ws² = Q·M/(2·c1) and
+    the upper end of the cut of M = m1 + m2, M(α) = (m1_hi + m2_hi) − α·(m1_hi − m1_peak +
+    m2_hi − m2_peak), the root is α* = (M(0) − 2·c1·L²/Q) / (M(0) − M(1)), clipped to [0, 1]. The
+    interpolation search must land within its tolerance (1e-3, plus the band truncation), and a
+    design whose α = 0 worst case stays inside costs one propagated level only."""
+    doc, limit = _stroke_doc()
+    spec = parse_spec(doc)
+    m0, m_peak = M1[2] + M2[2], M1[1] + M2[1]
+    exact = min(max((m0 - 2 * c1 * limit**2 / Q) / (m0 - m_peak), 0.0), 1.0)
+    out = evaluate_design(spec, {"model.c1": c1})
+    assert out["constraints"]["stroke"] == pytest.approx(exact, abs=2e-3)
+    assert out["feasible"] == (exact == 0.0)
+    if exact > 0.0:
+        assert out["violation"] > 0.0
+    else:
+        alone = evaluate_design(parse_spec(design_doc()), {"model.c1": c1})
+        assert 0 < out["evaluations"] - alone["evaluations"] <= alone["evaluations"]
+
+
+def test_repeated_designs_are_taken_from_the_cache(monkeypatch: pytest.MonkeyPatch) -> None:
+    """SOA re-asks its incumbent: such a design is evaluated once, and its document is exactly what
+    a fresh evaluation gives (the cache changes no result)."""
+    import app.design.flow as flow
+
+    spec = parse_spec(design_doc(budget={"designs": 40}))
+    calls: list[float] = []
+    real = flow.evaluate_design
+
+    def counted(s: Spec, point: dict[str, float]) -> dict[str, Any]:
+        calls.append(point["model.c1"])
+        return real(s, point)
+
+    monkeypatch.setattr(flow, "evaluate_design", counted)
+    _, docs = run_design(spec)
+    xs = [d["variables"]["model.c1"] for d in docs]
+    assert len(docs) == 40 and len(calls) == len(set(xs)) < len(xs)
+    assert sorted(calls) == sorted(set(xs))
+    repeated = next(x for x in xs if xs.count(x) > 1)
+    fresh = real(spec, {"model.c1": repeated})
+    assert all(d == fresh for d in docs if d["variables"]["model.c1"] == repeated)
+    section = design_section(spec, docs)
+    assert section["evaluations"] == sum(
+        {d["variables"]["model.c1"]: d["evaluations"] for d in docs}.values()
+    )
+
+
+def test_replay_from_stored_parts_gives_the_local_run() -> None:
+    """The service's way (each generation's fresh designs as parts, stored as JSON texts; the next
+    generation rebuilt from them by :func:`replay_design`) gives exactly the local run's documents;
+    a missing part or a foreign design is refused."""
+    import json
+
+    from app.design.flow import design_parts, fresh_rows, replay_design, run_design_part
+
+    doc, _ = _stroke_doc()
+    spec = parse_spec(doc)
+    _, local = run_design(spec)
+    store: list[str | None] = []
+
+    def fetch(count: int) -> list[str | None]:
+        return store[:count] + [None] * (count - len(store))
+
+    generation = 0
+    while True:
+        first, X, docs, known = replay_design(spec, generation, fetch)
+        assert first == len(store)
+        if X is None:
+            break
+        for part in design_parts(spec, X[fresh_rows(X, known)], first):
+            store.append(json.dumps(run_design_part(spec, part)))
+        generation += 1
+    assert docs == local
+    assert len(store) < len(local)  # the repeated designs made no parts
+    with pytest.raises(RuntimeError, match="gave no result"):
+        replay_design(spec, 2, lambda n: [None] * n)
+    forged = json.loads(store[0] or "[]")
+    forged[0]["variables"]["model.c1"] += 1.0
+    with pytest.raises(ValueError, match="not the ones"):
+        replay_design(spec, 1, lambda n: [json.dumps(forged), *store[1:n]])
+
+
+def test_job_runner_generations_on_two_workers_give_the_local_run() -> None:
+    """The runner's design loop (chord callbacks and parts) on an in-memory store, the parts of
+    each generation alternating between two runners (two worker processes, each with its own
+    replay memo): the same documents as the local run, one part per fresh design."""
+    import json
+
+    from app.jobs.memory_store import MemoryJobStore, MemoryQueue
+    from app.jobs.model import JobStatus
+    from app.jobs.runner import JobRunner
+    from app.jobs.service import JobService
+
+    doc, _ = _stroke_doc()
+    spec = parse_spec(doc)
+    _, local = run_design(spec)
+    store = MemoryJobStore()
+    service = JobService(store, MemoryQueue(), limits=Limits.unbounded(), max_attempts=3)
+    job, _ = service.submit(doc)
+    workers = [JobRunner(store, progress_interval_s=0.0) for _ in range(2)]
+    sent: list[list[int]] = []
+
+    def dispatch(job_id: str, generation: int, indices: list[int]) -> None:
+        sent.append(indices)
+        for k, i in enumerate(indices):
+            assert workers[k % 2].run_design_part(job_id, generation, i) == "done"
+        workers[len(sent) % 2].design_step(job_id, generation + 1, dispatch)
+
+    assert workers[0].start(job.id, dispatch_design=dispatch).startswith("dispatched")
+    done = store.get(job.id)
+    assert done is not None and done.status == JobStatus.SUCCEEDED
+    result = json.loads(store.get_artifact(job.id, "result") or "{}")
+    assert result["design"] == design_section(spec, local)
+    indices = [i for chunk in sent for i in chunk]
+    assert indices == list(range(len(indices)))
+    assert len(indices) == len({d["variables"]["model.c1"] for d in local}) < len(local)
 
 
 def _errors(doc: dict[str, Any]) -> list[dict[str, str]]:
