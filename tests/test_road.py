@@ -530,27 +530,6 @@ def test_csv_formats(tmp_path: Path) -> None:
         np.testing.assert_array_equal(p.height, expected[1], err_msg=name)
 
 
-@pytest.mark.parametrize(
-    ("text", "match"),
-    [
-        ("d,h\n0,0\n1,x\n", r"bad.csv:3: expected two numbers"),
-        ("0,0,0\n1,1,1\n", r"bad.csv:1: expected two numbers"),
-        ("0,0\n1\n", r"bad.csv:2: expected two numbers"),
-        ("d,h\n", "no data rows"),
-        ("", "no data rows"),
-        ("0,0\n", "at least 2 points"),
-        ("0,0\n1,nan\n", "height must be finite"),
-        ("0,0\n1,0\n1,0\n", "increase strictly"),
-        ("2,0\n1,0\n", "increase strictly"),
-    ],
-)
-def test_csv_rejected(tmp_path: Path, text: str, match: str) -> None:
-    path = tmp_path / "bad.csv"
-    path.write_text(text)
-    with pytest.raises(ValueError, match=match):
-        MeasuredProfile.from_csv(path)
-
-
 def test_json_formats(tmp_path: Path) -> None:
     obj = tmp_path / "obj.json"
     obj.write_text(json.dumps({"distance": [0, 1, 2], "height": [0.0, 0.5, 0.25], "note": "x"}))
@@ -563,29 +542,34 @@ def test_json_formats(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(
-    ("text", "match"),
+    ("name", "text", "match"),
     [
-        ("{", "invalid JSON"),
-        ('{"distance": [0, 1]}', "lacks key"),
-        ('{"distance": [0, 1], "height": [0, "a"]}', r"height\[1\] must be a number"),
-        ('{"distance": [0, 1], "height": 3}', "height must be a list"),
-        ("[[0, 0], [1]]", "item 1 must be a pair"),
-        ("[[0, 0], [1, true]]", "must be a number"),
-        ('"profile"', "expected an object"),
-        ("[[0, 0], [1, NaN]]", "height must be finite"),
-        ("[[0, 0], [0, 1]]", "increase strictly"),
-        ("[[0, 0]]", "at least 2 points"),
+        ("bad.csv", "d,h\n0,0\n1,x\n", r"bad.csv:3: expected two numbers"),
+        ("bad.csv", "0,0,0\n1,1,1\n", r"bad.csv:1: expected two numbers"),
+        ("bad.csv", "0,0\n1\n", r"bad.csv:2: expected two numbers"),
+        ("bad.csv", "d,h\n", "no data rows"),
+        ("bad.csv", "", "no data rows"),
+        ("bad.csv", "0,0\n", "at least 2 points"),
+        ("bad.csv", "0,0\n1,nan\n", "height must be finite"),
+        ("bad.csv", "0,0\n1,0\n1,0\n", "increase strictly"),
+        ("bad.csv", "2,0\n1,0\n", "increase strictly"),
+        ("bad.json", "{", "invalid JSON"),
+        ("bad.json", '{"distance": [0, 1]}', "lacks key"),
+        ("bad.json", '{"distance": [0, 1], "height": [0, "a"]}', r"height\[1\] must be a number"),
+        ("bad.json", '{"distance": [0, 1], "height": 3}', "height must be a list"),
+        ("bad.json", "[[0, 0], [1]]", "item 1 must be a pair"),
+        ("bad.json", "[[0, 0], [1, true]]", "must be a number"),
+        ("bad.json", '"profile"', "expected an object"),
+        ("bad.json", "[[0, 0], [1, NaN]]", "height must be finite"),
+        ("bad.json", "[[0, 0], [0, 1]]", "increase strictly"),
+        ("bad.json", "[[0, 0]]", "at least 2 points"),
+        ("road.xlsx", "", r"unknown profile file type '\.xlsx'"),
     ],
 )
-def test_json_rejected(tmp_path: Path, text: str, match: str) -> None:
-    path = tmp_path / "bad.json"
+def test_profile_file_rejected(tmp_path: Path, name: str, text: str, match: str) -> None:
+    """A bad CSV or JSON profile (or an unknown file type) is refused by the reader that
+    :func:`load_profile` picks for its extension, naming the problem."""
+    path = tmp_path / name
     path.write_text(text)
     with pytest.raises(ValueError, match=match):
-        load_profile(path)
-
-
-def test_unknown_extension(tmp_path: Path) -> None:
-    path = tmp_path / "road.xlsx"
-    path.write_text("")
-    with pytest.raises(ValueError, match=r"unknown profile file type '\.xlsx'"):
         load_profile(path)

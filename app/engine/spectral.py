@@ -112,19 +112,10 @@ STATISTIC_UNITS: Final[dict[str, str | None]] = {
     "lift_off_rate": "1/s",
 }
 
+_MODEL = ("model.m1", "model.m2", "model.k1", "model.c1", "model.k2")
+_ROAD = ("road.G0", "road.n0", "road.w", "road.velocity")
 #: Parameter paths used by the spectral functions.
-PARAMETERS: Final[tuple[str, ...]] = (
-    "model.m1",
-    "model.m2",
-    "model.k1",
-    "model.c1",
-    "model.k2",
-    "model.g",
-    "road.G0",
-    "road.n0",
-    "road.w",
-    "road.velocity",
-)
+PARAMETERS: Final[tuple[str, ...]] = (*_MODEL, "model.g", *_ROAD)
 
 #: Gauss–Legendre nodes per panel of the default grid (15 panels: 75 nodes per row).
 DEFAULT_POINTS: Final[int] = 5
@@ -198,10 +189,6 @@ def _columns(
         out[n] = np.ascontiguousarray(a)
     B = bc[0].shape[0] if bc else 1
     return B, out
-
-
-_MODEL = ("model.m1", "model.m2", "model.k1", "model.c1", "model.k2")
-_ROAD = ("road.G0", "road.n0", "road.w", "road.velocity")
 
 
 def _check_outputs(outputs: Sequence[str] | str) -> tuple[str, ...]:
