@@ -81,14 +81,10 @@ def _far_end(stat: str, core: Bound) -> float:
 def statistic_cut(stat: str, b: Bound | BoundDoc, core: Bound | BoundDoc | None) -> Cut:
     """The α-cut of a limit statistic from the merged bound ``b`` of its target (module
     docstring); ``core`` is the α = 1 bound (for the far end of ``max``/``min``/``abs_max``)."""
-    bb = b if isinstance(b, Bound) else Bound.model_validate(b.model_dump())
+    bb = b if isinstance(b, Bound) else b.bound()
     if stat in ("rms", "weighted_rms"):
         return Cut(bb.alpha, bb.lower, bb.upper, bb.argmin, bb.argmax, bb.evaluations)
-    cb = (
-        bb
-        if core is None
-        else (core if isinstance(core, Bound) else Bound.model_validate(core.model_dump()))
-    )
+    cb = bb if core is None else (core if isinstance(core, Bound) else core.bound())
     far = _far_end(stat, cb)
     if stat == "max":
         return Cut(bb.alpha, min(far, bb.upper), bb.upper, bb.argmin, bb.argmax, bb.evaluations)
@@ -213,7 +209,7 @@ def _refiner(
             threads=None,
         )
         (row,) = doc.bounds[target]
-        b = Bound.model_validate(row.model_dump())
+        b = row.bound()
         b.evaluations = doc.evaluations
         return statistic_cut(lim.statistic, b, core)
 

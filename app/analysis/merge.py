@@ -96,7 +96,7 @@ def merge_parts(
             evaluations += prop.evaluations
             clamp_count += prop.clamp_count
             for target, docs in prop.bounds.items():
-                bounds[target] = [_bound(row) for row in docs]
+                bounds[target] = [row.bound() for row in docs]
             for tr in prop.traces:
                 traces.append(_trace(tr))
             live: dict[float, LevelEnvelope] = (
@@ -280,10 +280,6 @@ def _influence(
 
 def _point(names: Sequence[str], values: NDArray[np.float64] | Sequence[float]) -> dict[str, float]:
     return {n: float(v) for n, v in zip(names, values, strict=True)}
-
-
-def _bound(row: BoundDoc) -> Bound:
-    return Bound(**row.bound_fields(), restarts=dict(row.restarts))
 
 
 def _trace(tr: TraceDoc) -> ConvergenceTrace:

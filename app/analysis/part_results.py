@@ -17,9 +17,11 @@ from typing import Annotated, Any, Literal
 
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
+from pydantic.dataclasses import dataclass
 
 from app.contract.codec import decode_array, encode_array
-from app.contract.results import Hull
+from app.contract.results import Bound, Hull
+from app.engine.propagate import AlphaBound
 from app.engine.search import RunningHull
 
 __all__ = [
@@ -40,8 +42,11 @@ __all__ = [
 ]
 
 
+_DOC_CONFIG = ConfigDict(ser_json_inf_nan="constants")
+
+
 class _Doc(BaseModel):
-    model_config = ConfigDict(ser_json_inf_nan="constants")
+    model_config = _DOC_CONFIG
 
 
 class EncodedArray(_Doc):
@@ -92,23 +97,10 @@ class HullDoc(_Doc):
         return doc
 
 
-def _no_miss() -> dict[str, str | None]:
-    return {"lower": None, "upper": None}
-
-
-class BoundDoc(_Doc):
-    """One α-cut bound of a target (the fields of :class:`app.engine.propagate.AlphaBound`)."""
-
-    alpha: float
-    lower: float
-    upper: float
-    argmin: dict[str, float]
-    argmax: dict[str, float]
-    evaluations: int
-    cross_checks: dict[str, tuple[float, float]] = Field(default_factory=dict)
-    proven_miss: dict[str, str | None] = Field(default_factory=_no_miss)
-    clamped: dict[str, bool] = Field(default_factory=lambda: {"lower": False, "upper": False})
-    restarts: dict[str, int] = Field(default_factory=lambda: {"lower": 0, "upper": 0})
+@dataclass(config=_DOC_CONFIG)
+class BoundDoc(AlphaBound):
+    """One α-cut bound of a target: the engine's :class:`~app.engine.propagate.AlphaBound` (its
+    fields, defaults and docs), validated by pydantic where a part result is read."""
 
     def bound_fields(self) -> dict[str, Any]:
         """The fields of a result's :class:`~app.contract.results.Bound` of this row but
@@ -124,6 +116,10 @@ class BoundDoc(_Doc):
             "proven_miss": dict(self.proven_miss),
             "clamped": dict(self.clamped),
         }
+
+    def bound(self) -> Bound:
+        """This row as a result's :class:`~app.contract.results.Bound` (copies)."""
+        return Bound(**self.bound_fields(), restarts=dict(self.restarts))
 
 
 class TraceDoc(_Doc):

@@ -16,6 +16,7 @@ shape ``(B,)`` and matrices get a leading batch axis.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Final
 
@@ -303,6 +304,20 @@ def _check_dt(dt: float) -> float:
     if not (np.isfinite(value) and value > 0.0):
         raise ValueError(f"dt must be a positive finite number of seconds, got {dt!r}")
     return value
+
+
+def _check_outputs(outputs: Sequence[str] | str) -> tuple[str, ...]:
+    """Validate requested kernel outputs (one name or several, each of :data:`OUTPUTS`, no
+    repeats); return them as a tuple, in the order given."""
+    names = (outputs,) if isinstance(outputs, str) else tuple(outputs)
+    if not names:
+        raise ValueError(f"outputs must name at least one of {OUTPUTS}")
+    for n in names:
+        if n not in OUTPUTS:
+            raise ValueError(f"unknown output {n!r}; valid outputs are {OUTPUTS}")
+    if len(set(names)) != len(names):
+        raise ValueError(f"duplicate names in outputs {names}")
+    return names
 
 
 def _unique_rows(

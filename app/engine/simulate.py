@@ -34,6 +34,7 @@ from app.engine.quarter_car import (
     OUTPUTS,
     QuarterCarParams,
     _check_dt,
+    _check_outputs,
     discretize_foh,
 )
 from app.engine.threads import single_blas_thread
@@ -598,18 +599,6 @@ def merge_results(results: Sequence[SimulationResult]) -> SimulationResult:
 
 
 # --------------------------------------------------------------------------- driver
-def _check_outputs(outputs: Sequence[str] | str) -> tuple[str, ...]:
-    names = (outputs,) if isinstance(outputs, str) else tuple(outputs)
-    if len(names) == 0:
-        raise ValueError(f"outputs must name at least one of {OUTPUTS}")
-    for n in names:
-        if n not in OUTPUTS:
-            raise ValueError(f"unknown output {n!r}; valid outputs are {OUTPUTS}")
-    if len(set(names)) != len(names):
-        raise ValueError(f"duplicate names in outputs {names}")
-    return names
-
-
 def _check_road(road: ArrayLike) -> NDArray[np.float64]:
     try:
         arr = np.asarray(road, dtype=np.float64)

@@ -62,7 +62,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from app.engine.iso2631 import wk_magnitude_squared, wk_magnitude_squared_omega2
-from app.engine.quarter_car import OUTPUTS
+from app.engine.quarter_car import OUTPUTS, _check_outputs
 
 __all__ = [
     "APPLICABLE_STATISTICS",
@@ -189,18 +189,6 @@ def _columns(
         out[n] = np.ascontiguousarray(a)
     B = bc[0].shape[0] if bc else 1
     return B, out
-
-
-def _check_outputs(outputs: Sequence[str] | str) -> tuple[str, ...]:
-    names = (outputs,) if isinstance(outputs, str) else tuple(outputs)
-    if not names:
-        raise ValueError(f"outputs must name at least one of {OUTPUTS}")
-    for n in names:
-        if n not in OUTPUTS:
-            raise ValueError(f"unknown output {n!r}; valid outputs are {OUTPUTS}")
-    if len(set(names)) != len(names):
-        raise ValueError(f"duplicate names in outputs {names}")
-    return names
 
 
 def _freq(f: ArrayLike, B: int) -> FloatArray:
