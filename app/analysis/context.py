@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from app.analysis.plan import ProgressCallback
 from app.analysis.problem import build_problem
 from app.contract import catalog
 from app.contract.spec import Spec
@@ -17,7 +18,20 @@ from app.engine.propagate import Cancelled
 from app.engine.simulate import SimulationResult
 from app.engine.vehicle import QuarterCarProblem
 
-__all__ = ["PartContext", "checker", "target_values", "targets_of", "wants_weighted_rms"]
+__all__ = [
+    "BoundQuery",
+    "PartContext",
+    "PartRun",
+    "WarmStart",
+    "checker",
+    "target_values",
+    "targets_of",
+    "wants_weighted_rms",
+]
+
+WarmStart = Mapping[str, Mapping[str, Sequence[Mapping[str, float]]]]
+"""Per target and side (``"lower"``/``"upper"``), the points a search starts from (the
+``warm_start`` of :func:`~app.engine.propagate.propagate`)."""
 
 
 @dataclass
@@ -34,6 +48,35 @@ class PartContext:
 
     def batch(self, points: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
         return {n: np.ascontiguousarray(points[:, j]) for j, n in enumerate(self.names)}
+
+
+@dataclass(frozen=True)
+class BoundQuery:
+    """What a bound search is asked: the bounds of ``targets`` at ``alphas`` over the α-boxes of
+    ``inputs`` (the other parameters at their peak values), from ``warm_start`` if given."""
+
+    inputs: Mapping[str, FuzzyNumber]
+    targets: Sequence[str]
+    alphas: Sequence[float]
+    warm_start: WarmStart | None = None
+
+    @classmethod
+    def of(cls, ctx: PartContext, targets: Sequence[str]) -> BoundQuery:
+        """``targets`` over every uncertain input of the context, at the spec's α-levels."""
+        return cls(ctx.inputs, targets, ctx.spec.alpha_levels)
+
+
+@dataclass(frozen=True)
+class PartRun:
+    """How a part (or a search) runs: where its progress goes (``report(fraction, stage)``;
+    default: nowhere), when it stops
+    (``should_stop``, polled; it then raises Cancelled), the simulation threads (None: numba's
+    default) and whether its envelopes are encoded (``encode=False``: handed over live)."""
+
+    report: ProgressCallback = field(default=lambda fraction, stage: None)
+    should_stop: Callable[[], bool] | None = None
+    threads: int | None = None
+    encode: bool = True
 
 
 def checker(

@@ -9,12 +9,18 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from app.analysis.context import PartContext, checker, targets_of, wants_weighted_rms
+from app.analysis.context import (
+    BoundQuery,
+    PartContext,
+    PartRun,
+    checker,
+    targets_of,
+    wants_weighted_rms,
+)
 from app.analysis.envelopes import LevelEnvelope
 from app.analysis.part_results import BoundDoc, HistoryPartResult, PropagationDoc
-from app.analysis.plan import Part, ProgressCallback
+from app.analysis.plan import Part
 from app.contract.spec import Spec
-from app.engine.fuzzy import FuzzyNumber
 from app.engine.propagate import BatchModel, Progress, propagate
 
 __all__ = ["bound_targets", "method_options", "propagate_doc", "run_history_part"]
@@ -29,21 +35,17 @@ def method_options(spec: Spec) -> dict[str, Any]:
 def propagate_doc(
     ctx: PartContext,
     model: BatchModel,
-    targets: Sequence[str],
+    query: BoundQuery,
     *,
-    inputs: Mapping[str, FuzzyNumber] | None = None,
-    alphas: Sequence[float] | None = None,
     cross_checks: bool = False,
     progress: Callable[[Progress], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     on_level: Callable[[float], None] | None = None,
-    warm_start: Mapping[str, Mapping[str, Sequence[Mapping[str, float]]]] | None = None,
 ) -> PropagationDoc:
-    """The bounds of ``targets`` at ``alphas`` (default: the spec's α-levels) by
-    :func:`~app.engine.propagate.propagate` of ``model`` over the boxes of ``inputs`` (default:
-    the context's uncertain inputs), as every part searches: the spec's optimizer
-    (:func:`method_options`), no visited points kept, with ``cross_checks`` the spec's Monte Carlo
-    size and seed; the other arguments as in ``propagate``. Returned as the parts' document."""
+    """The bounds that ``query`` asks for by :func:`~app.engine.propagate.propagate` of ``model``,
+    as every part searches: the spec's optimizer (:func:`method_options`), no visited points kept,
+    with ``cross_checks`` the spec's Monte Carlo size and seed; the other arguments as in
+    ``propagate``. Returned as the parts' document."""
     spec = ctx.spec
     checks: dict[str, Any] = (
         {"monte_carlo_samples": spec.monte_carlo.samples, "monte_carlo_seed": spec.monte_carlo.seed}
@@ -52,16 +54,16 @@ def propagate_doc(
     )
     result = propagate(
         model,
-        ctx.inputs if inputs is None else inputs,
-        spec.alpha_levels if alphas is None else alphas,
+        query.inputs,
+        query.alphas,
         method=spec.optimizer.method,
-        outputs=list(targets),
+        outputs=list(query.targets),
         cross_checks=cross_checks,
         progress=progress,
         should_stop=should_stop,
         on_level=on_level,
         keep_visited=False,
-        warm_start=warm_start,
+        warm_start=query.warm_start,
         **checks,
         **method_options(spec),
     )
@@ -69,35 +71,22 @@ def propagate_doc(
 
 
 def bound_targets(
-    ctx: PartContext,
-    inputs: Mapping[str, FuzzyNumber],
-    targets: Sequence[str],
-    alphas: Sequence[float],
-    *,
-    warm_start: Mapping[str, Mapping[str, Sequence[Mapping[str, float]]]] | None = None,
-    report: ProgressCallback | None = None,
-    should_stop: Callable[[], bool] | None = None,
-    threads: int | None = None,
-    label: str = "",
+    ctx: PartContext, query: BoundQuery, run: PartRun, *, label: str = ""
 ) -> PropagationDoc:
-    """The history bounds of ``targets`` (``name``, ``name.rms`` or ``name.weighted_rms``) at
-    ``alphas`` over the boxes
-    of ``inputs`` (the other parameters at their peak values), by the spec's optimizer, without
-    envelopes: the searches of a history part, for the extra levels of the limits' bisection
-    and for the influence parts. ``warm_start`` as in :func:`~app.engine.propagate.propagate`."""
-    if not inputs:
-        checker(should_stop)()
-        return _crisp_propagation(_values(ctx, {}, targets, threads), targets, alphas)
-    progress = report or (lambda f, s: None)
+    """The history bounds that ``query`` asks for (targets ``name``, ``name.rms`` or
+    ``name.weighted_rms``), by the spec's optimizer, without envelopes: the searches of a history
+    part, for the extra levels of the limits' bisection and for the influence parts. Progress
+    stages go to ``run.report`` prefixed with ``label``; ``run.encode`` does not apply."""
+    targets, threads = query.targets, run.threads
+    if not query.inputs:
+        checker(run.should_stop)()
+        return _crisp_propagation(_values(ctx, {}, targets, threads), targets, query.alphas)
     return propagate_doc(
         ctx,
         lambda batch: _values(ctx, batch, targets, threads),
-        targets,
-        inputs=inputs,
-        alphas=alphas,
-        progress=lambda p: progress(p.fraction, f"{label}{p.stage}"),
-        should_stop=should_stop,
-        warm_start=warm_start,
+        query,
+        progress=lambda p: run.report(p.fraction, f"{label}{p.stage}"),
+        should_stop=run.should_stop,
     )
 
 
@@ -122,18 +111,12 @@ def _values(
     return out
 
 
-def run_history_part(
-    ctx: PartContext,
-    part: Part,
-    report: ProgressCallback,
-    should_stop: Callable[[], bool] | None,
-    threads: int | None,
-    encode: bool = True,
-) -> HistoryPartResult:
+def run_history_part(ctx: PartContext, part: Part, run: PartRun) -> HistoryPartResult:
     """Bound the part's targets at every α with :func:`~app.engine.propagate.propagate`.
 
-    ``encode=False`` hands the envelopes over live (``live_envelopes``), not encoded."""
+    ``run.encode=False`` hands the envelopes over live (``live_envelopes``), not encoded."""
     spec = ctx.spec
+    report, should_stop, threads = run.report, run.should_stop, run.threads
     outputs = list(spec.outputs)
     want_env = "envelope" in spec.analysis.modes
     n, d = ctx.problem.n_steps, len(ctx.names)
@@ -184,12 +167,12 @@ def run_history_part(
         prop = propagate_doc(
             ctx,
             model,
-            targets,
+            BoundQuery.of(ctx, targets),
             progress=lambda p: report(p.fraction, f"history of {label}: {p.stage}"),
             should_stop=should_stop,
             on_level=on_level,
         )
-    if not encode:
+    if not run.encode:
         return HistoryPartResult(index=part.index, propagation=prop, live_envelopes=levels)
     return HistoryPartResult(
         index=part.index,

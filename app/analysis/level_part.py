@@ -4,13 +4,14 @@ paper's first way)."""
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 
 import numpy as np
 from numpy.typing import NDArray
 
 from app.analysis.context import (
     PartContext,
+    PartRun,
     checker,
     target_values,
     targets_of,
@@ -18,7 +19,7 @@ from app.analysis.context import (
 )
 from app.analysis.envelopes import LevelEnvelope
 from app.analysis.part_results import HullDoc, LevelPartResult
-from app.analysis.plan import Part, ProgressCallback
+from app.analysis.plan import Part
 from app.contract.spec import Spec
 from app.engine.fuzzy import FuzzyNumber, alpha_box
 from app.engine.propagate import alpha_key, stream
@@ -50,25 +51,20 @@ def _pool_points(
     return np.asarray(lo + u * (hi - lo))
 
 
-def run_level_part(
-    ctx: PartContext,
-    part: Part,
-    report: ProgressCallback,
-    should_stop: Callable[[], bool] | None,
-    threads: int | None,
-    encode: bool = True,
-) -> LevelPartResult:
+def run_level_part(ctx: PartContext, part: Part, run: PartRun) -> LevelPartResult:
     """Cross-checks (vertices, Monte Carlo) and the envelope pool of one α-level.
 
-    ``encode=False`` hands the envelopes over live (``live_half``/``live_full``), not encoded."""
+    ``run.encode=False`` hands the envelopes over live (``live_half``/``live_full``), not
+    encoded."""
     spec = ctx.spec
+    report, threads = run.report, run.threads
     (alpha,) = part.alphas
     outputs = list(spec.outputs)
     targets = targets_of(spec, outputs)
     want_env = "envelope" in spec.analysis.modes
     weighted = wants_weighted_rms(spec)
     n, d = ctx.problem.n_steps, len(ctx.names)
-    check = checker(should_stop)
+    check = checker(run.should_stop)
     lo, hi = alpha_box(list(ctx.inputs.values()), alpha)
     free = lo < hi
     point = not bool(np.any(free))
@@ -133,7 +129,7 @@ def run_level_part(
     )
     if want_env:
         assert half_env is not None
-        if encode:
+        if run.encode:
             doc.half = half_env.to_doc()
             doc.full = env.to_doc()
         else:

@@ -35,7 +35,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from app.analysis.context import PartContext
+from app.analysis.context import BoundQuery, PartContext, PartRun
 from app.analysis.history_part import bound_targets, propagate_doc
 from app.analysis.merge import merge_parts
 from app.analysis.part_results import BoundDoc, PropagationDoc
@@ -199,15 +199,8 @@ def _refiner(
             for side, point in (("lower", c.argmin), ("upper", c.argmax)):
                 if point and all(n in point and math.isfinite(point[n]) for n in ctx.names):
                     warm[side].append(point)
-        doc = bound(
-            ctx,
-            ctx.inputs,
-            [target],
-            [alpha],
-            warm_start={target: warm},
-            should_stop=should_stop,
-            threads=None,
-        )
+        query = BoundQuery(ctx.inputs, [target], [alpha], warm_start={target: warm})
+        doc = bound(ctx, query, PartRun(should_stop=should_stop))
         (row,) = doc.bounds[target]
         b = row.bound()
         b.evaluations = doc.evaluations
@@ -216,25 +209,17 @@ def _refiner(
     return refine
 
 
-def _spectral_bound_targets(
-    ctx: PartContext,
-    inputs: Mapping[str, Any],
-    targets: Sequence[str],
-    alphas: Sequence[float],
-    *,
-    warm_start: Mapping[str, Mapping[str, Sequence[Mapping[str, float]]]] | None = None,
-    should_stop: Callable[[], bool] | None = None,
-    threads: int | None = None,
-) -> PropagationDoc:
-    """The spectral bounds of ``targets`` (``output.statistic``) at ``alphas`` by the spec's
-    optimizer (the spectral part's model without its envelopes), warm-started."""
+def _spectral_bound_targets(ctx: PartContext, query: BoundQuery, run: PartRun) -> PropagationDoc:
+    """The spectral bounds that ``query`` asks for (targets ``output.statistic``) by the spec's
+    optimizer (the spectral part's model without its envelopes); of ``run`` only
+    ``should_stop`` applies."""
     from app.analysis.spectral_part import spectral_alias, spectral_road, spectral_values
     from app.engine.spectral import spectral_statistics
 
     spec = ctx.spec
     road = spectral_road(spec)
     points = spec.analysis.spectral_settings().points
-    pairs = [t.split(".") for t in targets]
+    pairs = [t.split(".") for t in query.targets]
     engine_outputs = sorted({spectral_alias(o) for o, _ in pairs})
     stats_names = sorted({s for _, s in pairs})
 
@@ -243,12 +228,4 @@ def _spectral_bound_targets(
         stats = spectral_statistics(values, road, engine_outputs, stats_names, points)
         return {f"{o}.{s}": stats[spectral_alias(o)][s] for o, s in pairs}
 
-    return propagate_doc(
-        ctx,
-        model,
-        targets,
-        inputs=inputs,
-        alphas=alphas,
-        should_stop=should_stop,
-        warm_start=warm_start,
-    )
+    return propagate_doc(ctx, model, query, should_stop=run.should_stop)

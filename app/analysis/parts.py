@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from app.analysis.context import PartContext, targets_of
+from app.analysis.context import BoundQuery, PartContext, PartRun, targets_of
 from app.analysis.history_part import bound_targets, run_history_part
 from app.analysis.level_part import run_level_part
 from app.analysis.part_results import AnyPartResult, InfluencePartResult
@@ -29,27 +29,19 @@ def run_part(
     when stopped. ``encode=False`` (a part merged in this process) hands its envelopes over as
     live arrays instead of encoded documents: the result is then not serializable as a whole."""
     ctx = PartContext.build(spec)
-    report = progress or (lambda f, s: None)
+    run = PartRun(progress or (lambda f, s: None), should_stop, threads, encode)
     if part.kind == "influence":
         assert part.fixed is not None
         inputs = {k: v for k, v in ctx.inputs.items() if k != part.fixed}
-        prop = bound_targets(
-            ctx,
-            inputs,
-            targets_of(spec, part.outputs),
-            part.alphas,
-            report=report,
-            should_stop=should_stop,
-            threads=threads,
-            label=f"influence of {part.fixed}: ",
-        )
-        report(1.0, f"influence of {part.fixed}: done")
+        query = BoundQuery(inputs, targets_of(spec, part.outputs), part.alphas)
+        prop = bound_targets(ctx, query, run, label=f"influence of {part.fixed}: ")
+        run.report(1.0, f"influence of {part.fixed}: done")
         return InfluencePartResult(index=part.index, fixed=part.fixed, propagation=prop)
     if part.kind == "history":
-        return run_history_part(ctx, part, report, should_stop, threads, encode)
+        return run_history_part(ctx, part, run)
     if part.kind == "spectral":
-        return run_spectral_part(ctx, part, report, should_stop)
-    return run_level_part(ctx, part, report, should_stop, threads, encode)
+        return run_spectral_part(ctx, part, run)
+    return run_level_part(ctx, part, run)
 
 
 def run_part_from_json(

@@ -20,13 +20,13 @@ One part does it all (a spectral evaluation costs microseconds, not a 10⁴-step
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from app.analysis.context import PartContext, checker
+from app.analysis.context import BoundQuery, PartContext, PartRun, checker
 from app.analysis.history_part import _crisp_propagation, propagate_doc
 from app.analysis.level_part import _pool_points
 from app.analysis.part_results import (
@@ -34,7 +34,7 @@ from app.analysis.part_results import (
     SpectralEnvelopeDoc,
     SpectralPartResult,
 )
-from app.analysis.plan import Part, ProgressCallback
+from app.analysis.plan import Part
 from app.contract.spec import Iso8608RoadSpec, Spec
 from app.engine.spectral import SpectralRoad, road_psd, spectral_statistics
 from app.engine.spectral_envelope import GainEnvelope
@@ -84,14 +84,11 @@ def _targets(spec: Spec) -> list[str]:
     return [f"{o}.{s}" for o, stats in spec.spectral_targets().items() for s in stats]
 
 
-def run_spectral_part(
-    ctx: PartContext,
-    part: Part,
-    report: ProgressCallback,
-    should_stop: Callable[[], bool] | None,
-) -> SpectralPartResult:
-    """Bound the spectral statistics at every α and collect the FRF/PSD envelopes."""
+def run_spectral_part(ctx: PartContext, part: Part, run: PartRun) -> SpectralPartResult:
+    """Bound the spectral statistics at every α and collect the FRF/PSD envelopes (always
+    encoded: ``run.threads`` and ``run.encode`` do not apply)."""
     spec = ctx.spec
+    report, should_stop = run.report, run.should_stop
     road = spectral_road(spec)
     points = spec.analysis.spectral_settings().points
     wanted = spec.spectral_targets()
@@ -139,7 +136,7 @@ def run_spectral_part(
         prop = propagate_doc(
             ctx,
             model,
-            targets,
+            BoundQuery.of(ctx, targets),
             cross_checks=True,
             progress=lambda p: report(0.9 * p.fraction, f"spectral: {p.stage}"),
             should_stop=should_stop,
