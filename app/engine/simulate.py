@@ -62,6 +62,9 @@ _N_WCOEF: Final[int] = 72
 # Only FMA contraction: it is at least as accurate as separate multiply/add and keeps
 # IEEE semantics for inf/NaN and comparisons (no nnan/ninf/reassoc).
 _FASTMATH: Final[frozenset[str]] = frozenset({"contract"})
+#: The kernels' batch: per-variant coefficients ``coef`` (B, n_coef), road rows ``row`` (B,) and
+#: scales ``scale`` (B,), and the road table ``road`` (R, N).
+_Batch = tuple[NDArray[np.float64], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]
 #: cf, rw, sc, U, UN of :func:`_lane_buffers`.
 _LaneBuffers = tuple[
     NDArray[np.float64],
@@ -77,8 +80,10 @@ _LaneBuffers = tuple[
 # kernels compute the same flops in the same order as with the code written out (bitwise the
 # same results) and run as fast (benchmarks/bench_simulate.py).
 @njit(inline="always")
-def _part_chunks(p: int, n_parts: int, n_chunks: int) -> tuple[int, int]:  # pragma: no cover
-    """Lane chunks ``[lo, hi)`` of part ``p`` of ``n_parts`` (contiguous, in batch order)."""
+def _part_chunks(p: int, n_parts: int, B: int) -> tuple[int, int]:  # pragma: no cover
+    """Lane chunks ``[lo, hi)`` of part ``p`` of ``n_parts`` (contiguous, in batch order) of a
+    batch of ``B`` variants."""
+    n_chunks = (B + LANES - 1) // LANES
     return (p * n_chunks) // n_parts, ((p + 1) * n_chunks) // n_parts
 
 
@@ -92,23 +97,24 @@ def _lane_buffers(n_coef: int) -> _LaneBuffers:  # pragma: no cover - compiled
 
 
 @njit(inline="always")
+def _batch_dims(batch: _Batch) -> tuple[int, int]:  # pragma: no cover - compiled
+    """The batch's number of variants ``B`` and of samples ``N``."""
+    return batch[0].shape[0], batch[3].shape[1]
+
+
+@njit(inline="always")
 def _load_chunk(
-    coef: NDArray[np.float64],
-    row: NDArray[np.intp],
-    scale: NDArray[np.float64],
-    road: NDArray[np.float64],
-    b0: int,
-    nv: int,
-    cf: NDArray[np.float64],
-    rw: NDArray[np.intp],
-    sc: NDArray[np.float64],
-    U: NDArray[np.float64],
-    X: NDArray[np.float64],
-) -> None:  # pragma: no cover - compiled
-    """Load the chunk of ``nv`` variants from batch index ``b0`` into the lanes: coefficients
-    ``cf``, road rows ``rw`` and scales ``sc``, the first road sample ``U`` and the vehicle state
-    ``X`` (4, lanes) at rest in equilibrium on the road (``z1 = z2 = xi(0)``, zero velocities).
-    Padding lanes repeat the last valid variant (their results are dropped)."""
+    batch: _Batch, c: int, lanes: _LaneBuffers, X: NDArray[np.float64]
+) -> tuple[int, int]:  # pragma: no cover - compiled
+    """Load lane chunk ``c`` (variants ``b0 = c * LANES`` on, ``nv`` of them valid) into the
+    lanes: coefficients ``cf``, road rows ``rw`` and scales ``sc``, the first road sample ``U``
+    and the vehicle state ``X`` (4, lanes) at rest in equilibrium on the road (``z1 = z2 =
+    xi(0)``, zero velocities); return ``(b0, nv)``. Padding lanes repeat the last valid variant
+    (their results are dropped)."""
+    coef, row, scale, road = batch
+    cf, rw, sc, U, _ = lanes
+    b0 = c * LANES
+    nv = min(LANES, coef.shape[0] - b0)
     for j in range(LANES):
         b = b0 + min(j, nv - 1)
         for q in range(cf.shape[0]):
@@ -121,6 +127,7 @@ def _load_chunk(
         X[1, j] = u0
         X[2, j] = 0.0
         X[3, j] = 0.0
+    return b0, nv
 
 
 @njit(inline="always")
@@ -179,10 +186,7 @@ def _foh_row(
 
 @njit(cache=True, nogil=True, parallel=True, fastmath=set(_FASTMATH))
 def _kernel(
-    coef: NDArray[np.float64],
-    row: NDArray[np.intp],
-    scale: NDArray[np.float64],
-    road: NDArray[np.float64],
+    batch: _Batch,
     n_parts: int,
     do_env: bool,
     do_hist: bool,
@@ -195,17 +199,16 @@ def _kernel(
 ) -> None:  # pragma: no cover - compiled
     """Run the whole batch.
 
-    coef (B, 27), row (B,), scale (B,), road (R, N); outputs red_f (B, 12) =
+    batch: coef (B, 27), row (B,), scale (B,), road (R, N); outputs red_f (B, 12) =
     [max x4, min x4, sum of squares x4], red_i (B, 8) = [argmax x4, argmin x4],
     env_f/env_i (n_parts, N, 8) per-part envelopes [max x4, min x4] (reduced into part 0
     at the end when ``do_env``), hist (n_hist, B, N) when ``do_hist``.
     """
     W = LANES
-    B = coef.shape[0]
-    N = road.shape[1]
-    n_chunks = (B + W - 1) // W
+    road = batch[3]
+    B, N = _batch_dims(batch)
     for p in prange(n_parts):
-        c_lo, c_hi = _part_chunks(p, n_parts, n_chunks)
+        c_lo, c_hi = _part_chunks(p, n_parts, B)
         if do_env:
             for k in range(N):
                 for q in range(4):
@@ -214,7 +217,8 @@ def _kernel(
                     env_i[p, k, q] = -1
                     env_i[p, k, 4 + q] = -1
         need_y = do_env or do_hist
-        cf, rw, sc, U, UN = _lane_buffers(_N_COEF)
+        lanes = _lane_buffers(_N_COEF)
+        cf, rw, sc, U, UN = lanes
         S = np.empty((4, W))
         R = np.empty((12, W))
         I = np.empty((8, W), dtype=np.int32)  # noqa: E741
@@ -222,9 +226,7 @@ def _kernel(
         TX = np.empty(W // 2)
         TN = np.empty(W // 2)
         for c in range(c_lo, c_hi):
-            b0 = c * W
-            nv = min(W, B - b0)
-            _load_chunk(coef, row, scale, road, b0, nv, cf, rw, sc, U, S)
+            b0, nv = _load_chunk(batch, c, lanes, S)
             for j in range(W):
                 for q in range(4):
                     R[q, j] = -np.inf
@@ -321,13 +323,7 @@ def _kernel(
 
 @njit(cache=True, nogil=True, parallel=True, fastmath=set(_FASTMATH))
 def _wk_kernel(
-    coef: NDArray[np.float64],
-    shared: NDArray[np.float64],
-    row: NDArray[np.intp],
-    scale: NDArray[np.float64],
-    road: NDArray[np.float64],
-    n_parts: int,
-    out: NDArray[np.float64],
+    batch: _Batch, shared: NDArray[np.float64], n_parts: int, out: NDArray[np.float64]
 ) -> None:  # pragma: no cover - compiled
     """Sum of squares of the W_k-weighted acceleration per variant, into out (B,).
 
@@ -337,26 +333,24 @@ def _wk_kernel(
         x[k+1] = Pxx x + gx u[k] + gx' u[k+1]
         q[k+1] = Pqx x + Pqq q + gq u[k] + gq' u[k+1],      a_w[k] = cw . q[k]
 
-    coef (B, 72) per variant: Pxx (16, row-major), gx (4), gx' (4), Pqx (32, row-major),
+    batch: coef (B, 72) per variant: Pxx (16, row-major), gx (4), gx' (4), Pqx (32, row-major),
     gq (8), gq' (8); shared (72,): Pqq = expm(A_w dt) (64, row-major; the same for every
     variant) and cw (8).
     """
     W = LANES
-    B = coef.shape[0]
-    N = road.shape[1]
-    n_chunks = (B + W - 1) // W
+    road = batch[3]
+    B, N = _batch_dims(batch)
     for p in prange(n_parts):
-        c_lo, c_hi = _part_chunks(p, n_parts, n_chunks)
-        cf, rw, sc, U, UN = _lane_buffers(_N_WCOEF)
+        c_lo, c_hi = _part_chunks(p, n_parts, B)
+        lanes = _lane_buffers(_N_WCOEF)
+        cf, rw, sc, U, UN = lanes
         X = np.empty((4, W))
         Q = np.empty((8, W))
         XN = np.empty((4, W))
         QN = np.empty((8, W))
         acc = np.empty(W)
         for c in range(c_lo, c_hi):
-            b0 = c * W
-            nv = min(W, B - b0)
-            _load_chunk(coef, row, scale, road, b0, nv, cf, rw, sc, U, X)
+            b0, nv = _load_chunk(batch, c, lanes, X)
             for j in range(W):
                 for q in range(8):
                     Q[q, j] = 0.0
@@ -823,10 +817,7 @@ def simulate(
         numba.set_num_threads(n_threads)
     try:
         _kernel(
-            coef,
-            row,
-            scale,
-            road_arr,
+            (coef, row, scale, road_arr),
             n_parts,
             bool(envelope),
             bool(histories),
@@ -840,7 +831,7 @@ def simulate(
         if weighted_rms:
             wsum = np.empty(B)
             wcoef, wshared = pack_weighted_coefficients(params, dt)
-            _wk_kernel(wcoef, wshared, row, scale, road_arr, n_parts, wsum)
+            _wk_kernel((wcoef, row, scale, road_arr), wshared, n_parts, wsum)
     finally:
         if n_threads != previous:
             numba.set_num_threads(previous)
