@@ -62,7 +62,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from app.engine.iso2631 import wk_magnitude_squared, wk_magnitude_squared_omega2
-from app.engine.quarter_car import OUTPUTS
+from app.engine.quarter_car import OUTPUTS, _check_outputs
 
 __all__ = [
     "APPLICABLE_STATISTICS",
@@ -112,19 +112,10 @@ STATISTIC_UNITS: Final[dict[str, str | None]] = {
     "lift_off_rate": "1/s",
 }
 
+_MODEL = ("model.m1", "model.m2", "model.k1", "model.c1", "model.k2")
+_ROAD = ("road.G0", "road.n0", "road.w", "road.velocity")
 #: Parameter paths used by the spectral functions.
-PARAMETERS: Final[tuple[str, ...]] = (
-    "model.m1",
-    "model.m2",
-    "model.k1",
-    "model.c1",
-    "model.k2",
-    "model.g",
-    "road.G0",
-    "road.n0",
-    "road.w",
-    "road.velocity",
-)
+PARAMETERS: Final[tuple[str, ...]] = (*_MODEL, "model.g", *_ROAD)
 
 #: Gauss–Legendre nodes per panel of the default grid (15 panels: 75 nodes per row).
 DEFAULT_POINTS: Final[int] = 5
@@ -198,22 +189,6 @@ def _columns(
         out[n] = np.ascontiguousarray(a)
     B = bc[0].shape[0] if bc else 1
     return B, out
-
-
-_MODEL = ("model.m1", "model.m2", "model.k1", "model.c1", "model.k2")
-_ROAD = ("road.G0", "road.n0", "road.w", "road.velocity")
-
-
-def _check_outputs(outputs: Sequence[str] | str) -> tuple[str, ...]:
-    names = (outputs,) if isinstance(outputs, str) else tuple(outputs)
-    if not names:
-        raise ValueError(f"outputs must name at least one of {OUTPUTS}")
-    for n in names:
-        if n not in OUTPUTS:
-            raise ValueError(f"unknown output {n!r}; valid outputs are {OUTPUTS}")
-    if len(set(names)) != len(names):
-        raise ValueError(f"duplicate names in outputs {names}")
-    return names
 
 
 def _freq(f: ArrayLike, B: int) -> FloatArray:
