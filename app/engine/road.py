@@ -164,12 +164,9 @@ def iso8608_scale(G0: float, n0: float, w: float) -> float:
 
     Parameters
     ----------
-    G0 : float
-        PSD at ``n0`` [m³/cycle], > 0.
-    n0 : float
-        Reference spatial frequency [cycle/m], > 0.
-    w : float
-        Waviness exponent [-].
+    G0, n0, w : float
+        The PSD of Eq. 9: ``G0`` [m³/cycle] > 0 at the reference frequency ``n0``
+        [cycle/m] > 0, waviness ``w`` [-].
 
     Returns
     -------
@@ -187,12 +184,9 @@ def iso8608_band_variance(G0: float, n0: float, w: float, band: tuple[float, flo
 
     Parameters
     ----------
-    G0 : float
-        PSD at ``n0`` [m³/cycle], > 0.
-    n0 : float
-        Reference spatial frequency [cycle/m], > 0.
-    w : float
-        Waviness exponent [-].
+    G0, n0, w : float
+        The PSD of Eq. 9: ``G0`` [m³/cycle] > 0 at the reference frequency ``n0``
+        [cycle/m] > 0, waviness ``w`` [-].
     band : (float, float)
         ``(n_lo, n_hi)`` [cycle/m], ``0 < n_lo < n_hi``.
 
@@ -414,16 +408,11 @@ def harmonic_amplitudes(
 
     Parameters
     ----------
-    G0 : float
-        PSD at ``n0`` [m³/cycle], > 0.
-    n0 : float
-        Reference spatial frequency [cycle/m], > 0.
-    w : float
-        Waviness exponent [-].
-    band : (float, float)
-        ``(n_lo, n_hi)`` [cycle/m].
-    harmonics : int
-        Number of harmonics ``H`` >= 1.
+    G0, n0, w : float
+        The PSD of Eq. 9: ``G0`` [m³/cycle] > 0 at the reference frequency ``n0``
+        [cycle/m] > 0, waviness ``w`` [-].
+    band, harmonics :
+        The band [cycle/m] and number of harmonics, as for :func:`harmonic_frequencies`.
 
     Returns
     -------
@@ -563,12 +552,9 @@ class RoadSignal:
         Road height ``ξ(t_k)`` [m].
     distance : ndarray of float64, shape (N,)
         Travelled distance ``x_k = v·t_k`` [m].
-    G0 : float
-        PSD at ``n0`` [m³/cycle].
-    n0 : float
-        Reference spatial frequency [cycle/m].
-    w : float
-        Waviness exponent [-].
+    G0, n0, w : float
+        The PSD of Eq. 9: ``G0`` [m³/cycle] at the reference frequency ``n0`` [cycle/m],
+        waviness ``w`` [-].
     band : (float, float)
         Synthesis band [cycle/m].
     harmonics : int
@@ -807,26 +793,12 @@ class MeasuredProfile:
 
     @classmethod
     def from_csv(cls, path: str | Path) -> MeasuredProfile:
-        """Read a profile from a two-column text file ``distance, height`` [m].
+        """Read a profile from the two-column text file ``path`` (``distance, height`` [m]).
 
         Columns are separated by commas, semicolons and/or whitespace. Blank lines and lines
         starting with ``#`` are ignored; the first remaining line may be a header (it is skipped
-        if it is not two numbers).
-
-        Parameters
-        ----------
-        path : str or Path
-            File to read.
-
-        Returns
-        -------
-        MeasuredProfile
-
-        Raises
-        ------
-        ValueError
-            On a malformed line (the message gives the file and line number), no data, or an
-            invalid profile.
+        if it is not two numbers). Raises ``ValueError`` on a malformed line (the message gives
+        the file and line number), on no data, or on an invalid profile.
         """
         p = Path(path)
         distance: list[float] = []
@@ -859,24 +831,11 @@ class MeasuredProfile:
 
     @classmethod
     def from_json(cls, path: str | Path) -> MeasuredProfile:
-        """Read a profile from JSON.
+        """Read a profile from the JSON file ``path``.
 
         Either an object ``{"distance": [...], "height": [...]}`` (other keys are ignored) or a
-        list of ``[distance, height]`` pairs, in m.
-
-        Parameters
-        ----------
-        path : str or Path
-            File to read.
-
-        Returns
-        -------
-        MeasuredProfile
-
-        Raises
-        ------
-        ValueError
-            If the file is not valid JSON of one of these forms, or the profile is invalid.
+        list of ``[distance, height]`` pairs, in m. Raises ``ValueError`` if the file is not
+        valid JSON of one of these forms, or the profile is invalid.
         """
         p = Path(path)
         try:
