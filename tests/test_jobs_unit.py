@@ -235,14 +235,15 @@ def test_runner_fails_a_bad_job_with_its_message(rig: Rig) -> None:
 def test_runner_rereads_a_spec_accepted_under_raised_limits() -> None:
     """The service accepted it with a raised max_synthesis_work: the worker must not refuse it."""
     spec = small_spec()
-    # an uncertain road shape whose resampling table is over max_synthesis_work (~1e11
-    # harmonic-samples for 5-60 m/s and w in [1.5, 3] over 30 s with 8000 harmonics)
+    # an uncertain road shape whose resampling table is over a lowered max_synthesis_work
+    # (~8.5e9 harmonic-samples for 5-60 m/s and w in [1.5, 3] over 30 s with 8000 harmonics;
+    # the default limit admits it since the road table's cells grew to degree 15)
     spec["road"]["velocity"] = {"type": "triangular", "lower": 5.0, "peak": 20.0, "upper": 60.0}
     spec["road"]["w"] = {"type": "triangular", "lower": 1.5, "peak": 2.0, "upper": 3.0}
     spec["road"].update(harmonics=8000, duration=30.0)
     spec["simulation"] = {"dt": 0.002}
     with pytest.raises(InvalidSpecError, match="max_synthesis_work"):
-        make_rig().service.check(spec)
+        make_rig(Limits(max_synthesis_work=10**9)).service.check(spec)
 
     class StopAtOnce(MemoryJobStore):
         def stopped(self, job_id: str) -> bool:
