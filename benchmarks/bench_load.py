@@ -27,8 +27,10 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import copy
 import gc
+import json
 import os
 import random
 import shutil
@@ -217,49 +219,150 @@ def run_job(http: httpx.Client, spec: dict[str, Any], timeout: float) -> float:
     return time.perf_counter() - t0
 
 
+class RawHTTP:
+    """A minimal HTTP/1.1 keep-alive client on asyncio streams, for the load generator.
+
+    50 clients in one process measure their own event loop as well as the server: a response
+    that arrives while the loop is busy with other clients' responses is timed late by however
+    long that takes. httpx spends about 1-2 ms of CPU per request on this machine (more than the
+    API itself spends on a status read), so with 50 clients its own queue showed in the p99;
+    this client writes one request and reads the status line, the headers and a
+    ``Content-Length`` body: some tens of microseconds. ``--client httpx`` keeps the old one,
+    to compare; the loop lag of the generator itself is reported beside the latencies."""
+
+    def __init__(self, host: str, port: int, timeout: float) -> None:
+        self.host, self.port, self.timeout = host, port, timeout
+        self.reader: asyncio.StreamReader | None = None
+        self.writer: asyncio.StreamWriter | None = None
+
+    async def __aenter__(self) -> RawHTTP:
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        if self.writer is not None:
+            self.writer.close()
+            with contextlib.suppress(OSError):
+                await self.writer.wait_closed()
+
+    async def request(self, method: str, path: str, body: bytes | None = None) -> tuple[int, bytes]:
+        """(status, body); raises OSError, TimeoutError or ValueError on a failure, after which
+        the next request opens a new connection."""
+        try:
+            return await asyncio.wait_for(self._request(method, path, body), self.timeout)
+        except BaseException:
+            if self.writer is not None:
+                self.writer.close()
+            self.reader = self.writer = None
+            raise
+
+    async def _request(self, method: str, path: str, body: bytes | None) -> tuple[int, bytes]:
+        if self.writer is None or self.reader is None:
+            self.reader, self.writer = await asyncio.open_connection(self.host, self.port)
+        head = f"{method} {path} HTTP/1.1\r\nHost: {self.host}:{self.port}\r\n"
+        if body is not None:
+            head += f"Content-Type: application/json\r\nContent-Length: {len(body)}\r\n"
+        self.writer.write(head.encode("ascii") + b"\r\n" + (body or b""))
+        lines = (await self.reader.readuntil(b"\r\n\r\n")).split(b"\r\n")
+        status = int(lines[0].split(b" ", 2)[1])
+        length = None
+        for line in lines[1:]:
+            name, _, value = line.partition(b":")
+            if name.strip().lower() == b"content-length":
+                length = int(value)
+            elif name.strip().lower() == b"connection" and value.strip().lower() == b"close":
+                self.writer = None  # the server closes it after this response
+        if length is None:
+            raise ValueError("a response without Content-Length")
+        return status, await self.reader.readexactly(length)
+
+
+class HttpxHTTP:
+    """The same interface on ``httpx.AsyncClient`` (``--client httpx``)."""
+
+    def __init__(self, base: str, timeout: float) -> None:
+        self.http = httpx.AsyncClient(base_url=base, timeout=timeout)
+
+    async def __aenter__(self) -> HttpxHTTP:
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.http.aclose()
+
+    async def request(self, method: str, path: str, body: bytes | None = None) -> tuple[int, bytes]:
+        headers = {"Content-Type": "application/json"} if body is not None else None
+        r = await self.http.request(method, path, content=body, headers=headers)
+        return r.status_code, r.content
+
+
+async def loop_lag(stop: asyncio.Event, lags_ms: list[float], tick: float = 0.005) -> None:
+    """How late the generator's own event loop wakes a 5 ms sleep: the part of a measured
+    latency that is the load generator's, not the server's."""
+    while not stop.is_set():
+        t0 = time.perf_counter()
+        await asyncio.sleep(tick)
+        lags_ms.append(1000 * max(time.perf_counter() - t0 - tick, 0.0))
+
+
 async def load_phase(
-    base: str, job_ids: list[str], clients: int, seconds: float, max_requests: int, pause: float
+    base: str,
+    job_ids: list[str],
+    clients: int,
+    seconds: float,
+    max_requests: int,
+    pause: float,
+    kind: str = "raw",
 ) -> dict[str, Any]:
     """``clients`` pollers, each with its own connection (as browsers have), waiting a random
     ``0.5..1.5 x pause`` between requests; 1 request in 20 submits a small job."""
     status_ms: list[float] = []
     submit_ms: list[float] = []
+    lag_ms: list[float] = []
     errors: list[str] = []
     submitted: list[str] = []
     deadline = time.perf_counter() + seconds
     counter = {"n": 0}
+    host, port = base.removeprefix("http://").rsplit(":", 1)
+
+    def connection() -> RawHTTP | HttpxHTTP:
+        return RawHTTP(host, int(port), 10.0) if kind == "raw" else HttpxHTTP(base, 10.0)
 
     async def client(k: int) -> None:
         rng = random.Random(k)
-        async with httpx.AsyncClient(base_url=base, timeout=10.0) as http:
+        async with connection() as http:
             await asyncio.sleep(rng.uniform(0.0, pause))
-            await http.get("/healthz")  # connect first: a poller keeps its connection open
+            await http.request("GET", "/healthz")  # connect first: a poller keeps it open
             while time.perf_counter() < deadline and counter["n"] < max_requests:
                 counter["n"] += 1
                 submit = rng.random() < 0.05
+                body = json.dumps(small_spec(counter["n"])).encode() if submit else None
                 t0 = time.perf_counter()
                 try:
                     if submit:
-                        r = await http.post("/api/v1/analyses", json=small_spec(counter["n"]))
-                        ok = r.status_code == 202
+                        code, text = await http.request("POST", "/api/v1/analyses", body)
+                        ok = code == 202
                         if ok:
-                            submitted.append(r.json()["id"])
+                            submitted.append(json.loads(text)["id"])
                     else:
-                        r = await http.get(f"/api/v1/analyses/{rng.choice(job_ids)}")
-                        ok = r.status_code == 200
+                        path = f"/api/v1/analyses/{rng.choice(job_ids)}"
+                        code, text = await http.request("GET", path)
+                        ok = code == 200
                     if not ok:
-                        errors.append(f"{r.status_code} {r.text[:100]}")
-                except httpx.HTTPError as exc:
+                        errors.append(f"{code} {text[:100]!r}")
+                except (TimeoutError, OSError, ValueError, httpx.HTTPError) as exc:
                     errors.append(type(exc).__name__)
                     continue
                 (submit_ms if submit else status_ms).append(1000 * (time.perf_counter() - t0))
                 await asyncio.sleep(rng.uniform(0.5 * pause, 1.5 * pause))
 
+    stop = asyncio.Event()
+    lagger = asyncio.create_task(loop_lag(stop, lag_ms))
     await asyncio.gather(*(client(k) for k in range(clients)))
+    stop.set()
+    await lagger
     async with httpx.AsyncClient(base_url=base, timeout=10.0) as http:
         for job_id in submitted:  # leave nothing queued behind
             await http.post(f"/api/v1/analyses/{job_id}/cancel")
-    return {"status": status_ms, "submit": submit_ms, "errors": errors}
+    return {"status": status_ms, "submit": submit_ms, "errors": errors, "lag": lag_ms}
 
 
 def _run(coro: Any) -> Any:
@@ -285,7 +388,15 @@ def measured_phase(stack: Stack, args: argparse.Namespace, job_ids: list[str]) -
     cpu0, api0 = stack.group_cpu_s("worker"), stack.group_cpu_s("api")
     own0, wall0 = time.process_time(), time.perf_counter()
     res: dict[str, Any] = _run(
-        load_phase(stack.base, job_ids, args.clients, args.seconds, args.max_requests, args.pause)
+        load_phase(
+            stack.base,
+            job_ids,
+            args.clients,
+            args.seconds,
+            args.max_requests,
+            args.pause,
+            args.client,
+        )
     )
     wall = time.perf_counter() - wall0
     res["cores"] = {
@@ -310,6 +421,11 @@ def report_phase(title: str, res: dict[str, Any]) -> tuple[float, float]:
         f"p99 {pct(submit, 99):.1f} ms"
     )
     print(f"  errors: {len(errors)} {sorted(set(errors))[:5]}")
+    lag = res["lag"]
+    print(
+        f"  the load generator's own loop lag: p50 {pct(lag, 50):.1f} ms, "
+        f"p99 {pct(lag, 99):.1f} ms, max {max(lag, default=float('nan')):.1f} ms"
+    )
     cores = ", ".join(f"{k} {v:.2f}" for k, v in res["cores"].items())
     print(
         f"  cores busy meanwhile: {cores}, of {os.cpu_count()} (load average "
@@ -326,6 +442,13 @@ def main() -> int:
     parser.add_argument("--max-requests", type=int, default=50_000)
     parser.add_argument(
         "--pause", type=float, default=0.2, help="mean pause of a client between requests [s]"
+    )
+    parser.add_argument(
+        "--client",
+        choices=("raw", "httpx"),
+        default="raw",
+        help="the load generator's HTTP client: raw asyncio streams (light, the default) or "
+        "httpx.AsyncClient (heavier: its own CPU shows in the latency)",
     )
     parser.add_argument("--quick", action="store_true", help="a smaller large job")
     parser.add_argument("--skip-speedup", action="store_true")

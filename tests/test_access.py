@@ -266,3 +266,38 @@ def test_no_service_call_runs_on_the_event_loop(
     uses_service = path.startswith("/api/v1/analyses") or path in ("/api/v1/estimate", "/readyz")
     if uses_service:
         assert new, f"{method} {path} did not reach the service: the check above saw nothing"
+
+
+class ProbeReader:
+    """A stand-in status reader: records each read and whether it was awaited on the event loop
+    (where it must run: it is non-blocking), then answers "no such job"."""
+
+    def __init__(self) -> None:
+        self.reads: list[tuple[str, bool]] = []
+
+    async def get(self, job_id: str) -> None:
+        try:
+            asyncio.get_running_loop()
+            on_loop = True
+        except RuntimeError:
+            on_loop = False
+        self.reads.append((job_id, on_loop))
+        return None
+
+
+def test_the_status_poll_awaits_the_reader_behind_the_guard() -> None:
+    """With a status reader (as ``fuzzyride serve`` wires it), GET /analyses/{id} is answered by
+    awaiting it on the loop, never by a blocking service call, and only with the token."""
+    probe, reader = ProbeService(), ProbeReader()
+    base = Settings(redis_url="redis://127.0.0.1:1/0", api_token=SecretStr(TOKEN))
+    app = create_app(base, service=probe, status_reader=reader)  # type: ignore[arg-type]
+    job_id = "b" * 32
+    with TestClient(app) as client:
+        assert client.get(f"/api/v1/analyses/{job_id}").status_code == 401
+        assert reader.reads == []
+        r = client.get(f"/api/v1/analyses/{job_id}", headers={"Authorization": f"Bearer {TOKEN}"})
+        assert r.status_code == 404
+        r = client.get("/api/v1/analyses/nope", headers={"Authorization": f"Bearer {TOKEN}"})
+        assert r.status_code == 404  # not an id: refused without a read
+    assert reader.reads == [(job_id, True)]
+    assert probe.calls == []

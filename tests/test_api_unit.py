@@ -7,6 +7,7 @@ Redis does not answer. The integration tests (tests/integration) run the real wo
 
 from __future__ import annotations
 
+import asyncio
 import json
 from collections.abc import Iterator
 from typing import Any
@@ -17,8 +18,15 @@ from pydantic import ValidationError
 
 from app.api import create_app
 from app.jobs.artifacts import export_csv
+from app.jobs.errors import StoreUnavailableError
 from app.jobs.model import Job, JobStatus
-from app.jobs.redis_store import job_fields, job_from_fields
+from app.jobs.redis_store import (
+    AsyncJobReader,
+    RedisJobStore,
+    job_fields,
+    job_from_fields,
+    make_async_redis,
+)
 from app.jobs.runner import describe_error
 from app.settings import Settings
 from tests.factories import MACHINE_REDIS, machine_redis_prefix
@@ -160,6 +168,69 @@ def test_submit_then_read_and_cancel(client: TestClient) -> None:
     assert "cancel" not in r.json()["links"]
     assert client.delete(f"/api/v1/analyses/{job['id']}").status_code == 204
     assert client.get(f"/api/v1/analyses/{job['id']}").status_code == 404
+
+
+def test_status_read_awaits_the_reader_and_matches_the_service_view(
+    client: TestClient, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """GET /analyses/{id} reads through the app's asynchronous reader (issue 12 §5): with the
+    service's blocking ``get`` made to fail, the status still answers, with the document the
+    thread-pool routes (the listing, cancel) give of the same job."""
+    job = client.post("/api/v1/analyses", json=small_spec()).json()
+    app = client.app
+    assert isinstance(app.state.status_reader, AsyncJobReader)  # type: ignore[attr-defined]
+    service = app.state.service  # type: ignore[attr-defined]
+
+    def blocking_get(job_id: str) -> Job:
+        raise AssertionError("the status read went through the blocking service.get")
+
+    listed = {j["id"]: j for j in client.get("/api/v1/analyses?limit=100").json()["items"]}
+    monkeypatch.setattr(service, "get", blocking_get)
+    r = client.get(f"/api/v1/analyses/{job['id']}")
+    assert r.status_code == 200 and r.headers["content-type"] == "application/json"
+    assert r.json() == listed[job["id"]] == job
+    assert client.get(f"/api/v1/analyses/{'0' * 32}").status_code == 404
+    assert client.get("/api/v1/analyses/not-an-id").status_code == 404
+    monkeypatch.undo()
+    cancelled = client.post(f"/api/v1/analyses/{job['id']}/cancel").json()
+    assert client.get(f"/api/v1/analyses/{job['id']}").json() == cancelled
+
+
+def test_async_reader_decodes_the_store_hash_on_any_loop(prefix: str) -> None:
+    """The reader decodes what RedisJobStore wrote (every field), makes a client per event loop
+    (a redis.asyncio connection belongs to one), and answers None for an unknown id."""
+    store = RedisJobStore(redis.Redis.from_url(LOCAL_REDIS, decode_responses=True), prefix=prefix)
+    job = Job(
+        id=uuid.uuid4().hex,
+        name="reader",
+        status=JobStatus.RUNNING,
+        created_at=1700000000.25,
+        spec_sha256="ab" * 32,
+        started_at=1700000001.5,
+        progress=0.375,
+        stage="alpha 0.5",
+        attempts=2,
+        warnings=["one", "two"],
+        cancel_requested=True,
+    )
+    store.create(job, "{}")
+    reader = AsyncJobReader(lambda: make_async_redis(LOCAL_REDIS), prefix=prefix)
+
+    async def read(job_id: str) -> Job | None:
+        try:
+            return await reader.get(job_id)
+        finally:
+            await reader.aclose()
+
+    assert asyncio.run(read(job.id)) == job
+    assert asyncio.run(read(job.id)) == job  # a second loop: a second client
+    assert asyncio.run(read("f" * 32)) is None
+
+
+def test_async_reader_unreachable_is_store_unavailable() -> None:
+    reader = AsyncJobReader(lambda: make_async_redis("redis://127.0.0.1:1/0", connect_timeout=0.2))
+    with pytest.raises(StoreUnavailableError, match="unreachable"):
+        asyncio.run(reader.get("a" * 32))
 
 
 def test_idempotency(client: TestClient) -> None:

@@ -1,9 +1,11 @@
 """``/api/v1/analyses``: submit, list, look up, cancel and delete jobs; read their results.
 
 Access (the bearer token) is checked for the whole router in :func:`app.api.factory.create_app`
-(:func:`app.api.deps.require_access`). Every Redis call runs off the event loop: the ``def``
-routes run in Starlette's thread pool, and the ``async def`` one hands its calls to
-``run_in_threadpool``."""
+(:func:`app.api.deps.require_access`). No blocking Redis call runs on the event loop: the ``def``
+routes run in Starlette's thread pool, ``submit`` hands its calls to ``run_in_threadpool``, and
+the status poll (``GET /{job_id}``, the request a dashboard repeats) awaits one non-blocking read
+(:func:`app.api.deps.read_job`) and answers with the view's JSON as it is, so that it costs
+neither a thread nor FastAPI's second validation of the response (issue 12 §5)."""
 
 from __future__ import annotations
 
@@ -15,9 +17,9 @@ from fastapi.concurrency import run_in_threadpool
 
 from app.api import examples as ex
 from app.api.compress import body_response
-from app.api.deps import get_service, get_settings, read_json_body
+from app.api.deps import get_service, get_settings, read_job, read_json_body
 from app.api.docs import spec_body
-from app.api.schemas import ErrorBody, JobPage, JobView
+from app.api.schemas import JobPage, JobView
 from app.contract.presets import load_preset
 from app.jobs.model import Job
 
@@ -27,36 +29,15 @@ BASE = "/api/v1/analyses"
 
 router = APIRouter(prefix=BASE, tags=["analyses"])
 
-_UNAVAILABLE: dict[int | str, dict[str, Any]] = {
-    503: {
-        "model": ErrorBody,
-        "description": "the job store (Redis) is unreachable",
-        "content": ex.UNAVAILABLE,
-    }
-}
-_NOT_FOUND: dict[int | str, dict[str, Any]] = {
-    404: {"model": ErrorBody, "description": "no analysis with this id", "content": ex.NOT_FOUND},
-    **_UNAVAILABLE,
-}
-_NOT_READY: dict[int | str, dict[str, Any]] = {
-    409: {
-        "model": ErrorBody,
-        "description": "the analysis has not succeeded (yet)",
-        "content": ex.NOT_READY,
-    },
+_UNAVAILABLE = ex.error_doc(503, ex.UNAVAILABLE, "the job store (Redis) is unreachable")
+_NOT_FOUND = {**ex.error_doc(404, ex.NOT_FOUND, "no analysis with this id"), **_UNAVAILABLE}
+_NOT_READY = {
+    **ex.error_doc(409, ex.NOT_READY, "the analysis has not succeeded (yet)"),
     **_NOT_FOUND,
 }
-_INVALID: dict[int | str, dict[str, Any]] = {
-    413: {
-        "model": ErrorBody,
-        "description": "the body is over the size limit",
-        "content": ex.TOO_LARGE,
-    },
-    422: {
-        "model": ErrorBody,
-        "description": "invalid spec: one entry per offending field",
-        "content": ex.INVALID_SPEC,
-    },
+_INVALID = {
+    **ex.error_doc(413, ex.TOO_LARGE, "the body is over the size limit"),
+    **ex.error_doc(422, ex.INVALID_SPEC, "invalid spec: one entry per offending field"),
 }
 
 
@@ -80,18 +61,16 @@ def _view(request: Request, job: Job) -> JobView:
         **_ok(ex.JOB_QUEUED, 202),
         **_INVALID,
         **_UNAVAILABLE,
-        409: {
-            "model": ErrorBody,
-            "description": "the Idempotency-Key's job no longer exists",
-            "content": ex.error(
-                "this Idempotency-Key belongs to a job that no longer exists; use a new key"
-            ),
-        },
-        429: {
-            "model": ErrorBody,
-            "description": "the queue is full (max_queued_jobs); try again after Retry-After",
-            "content": ex.error("the queue is full (50 jobs queued); try again in 30 s"),
-        },
+        **ex.error_doc(
+            409,
+            ex.error("this Idempotency-Key belongs to a job that no longer exists; use a new key"),
+            "the Idempotency-Key's job no longer exists",
+        ),
+        **ex.error_doc(
+            429,
+            ex.error("the queue is full (50 jobs queued); try again in 30 s"),
+            "the queue is full (max_queued_jobs); try again after Retry-After",
+        ),
     },
 )
 async def submit(
@@ -149,10 +128,11 @@ def list_jobs(
     summary="An analysis",
     responses={**_ok(ex.JOB_SUCCEEDED), **_NOT_FOUND},
 )
-def get_job(request: Request, job_id: str) -> JobView:
+async def get_job(request: Request, job_id: str) -> Response:
     """Status (queued, running, succeeded, failed, cancelled), progress and stage, attempts,
     timings, and the error of a failed job."""
-    return _view(request, get_service(request).get(job_id))
+    view = _view(request, await read_job(request, job_id))
+    return Response(view.model_dump_json(), media_type="application/json")
 
 
 @router.get(
@@ -172,7 +152,7 @@ def get_spec(request: Request, job_id: str) -> dict[str, Any]:
     responses={
         **_ok(ex.JOB_CANCELLED),
         **_NOT_FOUND,
-        409: {"model": ErrorBody, "description": "it has finished", "content": ex.CONFLICT},
+        **ex.error_doc(409, ex.CONFLICT, "it has finished"),
     },
 )
 def cancel(request: Request, job_id: str) -> JobView:
@@ -188,11 +168,11 @@ def cancel(request: Request, job_id: str) -> JobView:
     responses={
         204: {"description": "deleted (no body)"},
         **_NOT_FOUND,
-        409: {
-            "model": ErrorBody,
-            "description": "it is queued or running",
-            "content": ex.error("the analysis is running: cancel it before deleting it"),
-        },
+        **ex.error_doc(
+            409,
+            ex.error("the analysis is running: cancel it before deleting it"),
+            "it is queued or running",
+        ),
     },
 )
 def delete(request: Request, job_id: str) -> Response:

@@ -12,7 +12,7 @@ from fastapi.concurrency import run_in_threadpool
 from app.api import examples as ex
 from app.api.deps import get_service, read_json_body
 from app.api.docs import spec_body
-from app.api.schemas import CatalogView, ErrorBody, EstimateView, PresetView, RoadClassView
+from app.api.schemas import CatalogView, EstimateView, PresetView, RoadClassView
 from app.contract.catalog import catalog_document
 from app.contract.presets import PRESETS, load_preset
 from app.contract.spec import Spec
@@ -75,10 +75,9 @@ def presets() -> list[PresetView]:
     summary="A built-in spec (e.g. paper, the paper's case)",
     responses={
         **_ok(load_preset("paper"), "GET /api/v1/presets/paper"),
-        404: {
-            "model": ErrorBody,
-            "content": ex.error("unknown preset 'nope'; choose one of: " + ", ".join(PRESETS)),
-        },
+        **ex.error_doc(
+            404, ex.error("unknown preset 'nope'; choose one of: " + ", ".join(PRESETS))
+        ),
     },
 )
 def preset(name: str) -> dict[str, Any]:
@@ -125,12 +124,8 @@ def schema() -> dict[str, Any]:
     openapi_extra=spec_body("the analysis spec (see GET /api/v1/schema); profile roads inline"),
     responses={
         **_ok(_estimate_example(), "preset:paper on the default limits"),
-        413: {"model": ErrorBody, "content": ex.TOO_LARGE},
-        422: {
-            "model": ErrorBody,
-            "description": "the same messages a submission gets",
-            "content": ex.INVALID_SPEC,
-        },
+        **ex.error_doc(413, ex.TOO_LARGE),
+        **ex.error_doc(422, ex.INVALID_SPEC, "the same messages a submission gets"),
     },
 )
 async def estimate(request: Request) -> EstimateView:

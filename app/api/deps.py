@@ -1,22 +1,27 @@
-"""Request helpers shared by the routes: the service, the bearer token, a bounded JSON body."""
+"""Request helpers shared by the routes: the service, the status read, the bearer token, a
+bounded JSON body."""
 
 from __future__ import annotations
 
 import json
 import secrets
-from typing import Any
+from typing import Any, Protocol
 
 from fastapi import Request
+from fastapi.concurrency import run_in_threadpool
 
 from app.api.errors import BodyTooLargeError, UnauthorizedError
-from app.jobs.errors import InvalidSpecError
+from app.jobs.errors import InvalidSpecError, JobNotFoundError
+from app.jobs.model import Job, valid_job_id
 from app.jobs.service import JobService
 from app.settings import Settings
 
 __all__ = [
     "SPEC_BODY",
+    "StatusReader",
     "get_service",
     "get_settings",
+    "read_job",
     "read_json_body",
     "require_access",
     "require_token",
@@ -43,6 +48,31 @@ def get_service(request: Request) -> JobService:
 def get_settings(request: Request) -> Settings:
     settings: Settings = request.app.state.settings
     return settings
+
+
+class StatusReader(Protocol):
+    """A non-blocking read of one job (:class:`app.jobs.redis_store.AsyncJobReader`)."""
+
+    async def get(self, job_id: str) -> Job | None:
+        """The job, ``None`` if unknown; :class:`~app.jobs.errors.StoreUnavailableError` if the
+        store does not answer."""
+        ...
+
+
+async def read_job(request: Request, job_id: str) -> Job:
+    """The job ``job_id`` (:class:`JobNotFoundError` if there is none), read the way a status
+    poll must be: with the app's :class:`StatusReader` on the event loop, never waiting for a
+    thread; an app built without one (a test's own service) reads it through the service in the
+    thread pool."""
+    reader: StatusReader | None = request.app.state.status_reader
+    if reader is None:
+        return await run_in_threadpool(get_service(request).get, job_id)
+    if not valid_job_id(job_id):
+        raise JobNotFoundError(job_id)
+    job = await reader.get(job_id)
+    if job is None:
+        raise JobNotFoundError(job_id)
+    return job
 
 
 def require_token(request: Request) -> None:

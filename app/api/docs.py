@@ -16,6 +16,7 @@ the quick one).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -145,19 +146,42 @@ def mount_docs(app: FastAPI) -> None:
     openapi_url = app.openapi_url or "/openapi.json"
     redirect_url = f"{SWAGGER_URL}/oauth2-redirect"
 
+    swagger_paths = {
+        "swagger_js_url": f"{DOCS_STATIC}/swagger-ui-bundle.js",
+        "swagger_css_url": f"{DOCS_STATIC}/swagger-ui.css",
+        "swagger_favicon_url": f"{DOCS_STATIC}/favicon.png",
+        "oauth2_redirect_url": redirect_url,
+    }
+    redoc_paths = {
+        "redoc_js_url": f"{DOCS_STATIC}/redoc.standalone.js",
+        "redoc_favicon_url": f"{DOCS_STATIC}/favicon.png",
+    }
+
+    def page(
+        request: Request,
+        render: Callable[..., HTMLResponse],
+        name: str,
+        paths: dict[str, str],
+        **options: Any,
+    ) -> HTMLResponse:
+        """A docs page: FastAPI's ``render`` with the description's URL, a title naming the page
+        and each of ``paths`` (the assets, the OAuth2 redirect) under the request's
+        ``root_path``; ``options`` as they are. Served under :data:`DOCS_CSP`."""
+        root = request.scope.get("root_path", "")
+        urls = {key: f"{root}{path}" for key, path in paths.items()}
+        html = render(
+            openapi_url=f"{root}{openapi_url}", title=f"{title} API — {name}", **urls, **options
+        )
+        return _confined(html)
+
     @app.get(SWAGGER_URL, include_in_schema=False)
     def swagger_ui(request: Request) -> HTMLResponse:
-        root = request.scope.get("root_path", "")
-        return _confined(
-            get_swagger_ui_html(
-                openapi_url=f"{root}{openapi_url}",
-                title=f"{title} API — Swagger UI",
-                swagger_js_url=f"{root}{DOCS_STATIC}/swagger-ui-bundle.js",
-                swagger_css_url=f"{root}{DOCS_STATIC}/swagger-ui.css",
-                swagger_favicon_url=f"{root}{DOCS_STATIC}/favicon.png",
-                oauth2_redirect_url=f"{root}{redirect_url}",
-                swagger_ui_parameters=SWAGGER_PARAMETERS,
-            )
+        return page(
+            request,
+            get_swagger_ui_html,
+            "Swagger UI",
+            swagger_paths,
+            swagger_ui_parameters=SWAGGER_PARAMETERS,
         )
 
     @app.get(redirect_url, include_in_schema=False)
@@ -166,16 +190,7 @@ def mount_docs(app: FastAPI) -> None:
 
     @app.get(REDOC_URL, include_in_schema=False)
     def redoc(request: Request) -> HTMLResponse:
-        root = request.scope.get("root_path", "")
-        return _confined(
-            get_redoc_html(
-                openapi_url=f"{root}{openapi_url}",
-                title=f"{title} API — ReDoc",
-                redoc_js_url=f"{root}{DOCS_STATIC}/redoc.standalone.js",
-                redoc_favicon_url=f"{root}{DOCS_STATIC}/favicon.png",
-                with_google_fonts=False,
-            )
-        )
+        return page(request, get_redoc_html, "ReDoc", redoc_paths, with_google_fonts=False)
 
 
 def _spec_examples() -> dict[str, Any]:

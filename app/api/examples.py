@@ -12,6 +12,8 @@ from functools import cache
 from importlib import resources
 from typing import Any
 
+from app.api.schemas import ErrorBody
+
 __all__ = [
     "CONFLICT",
     "CSV_BOUNDS",
@@ -26,6 +28,7 @@ __all__ = [
     "TOO_LARGE",
     "UNAVAILABLE",
     "error",
+    "error_doc",
     "figure",
     "json_example",
     "result",
@@ -153,6 +156,20 @@ def json_example(value: Any, summary: str | None = None) -> dict[str, Any]:
 def error(detail: Any) -> dict[str, Any]:
     """``content`` of an error answer ``{"detail": ...}``."""
     return json_example({"detail": detail})
+
+
+def error_doc(
+    status: int, content: dict[str, Any] | None = None, description: str | None = None
+) -> dict[int | str, dict[str, Any]]:
+    """A route's ``responses`` entry for an error answer: the :class:`ErrorBody` model and, if
+    given, its example ``content`` (:func:`error`) and a description. Entries combine with
+    ``**``."""
+    doc: dict[str, Any] = {"model": ErrorBody}
+    if content is not None:
+        doc["content"] = content
+    if description is not None:
+        doc["description"] = description
+    return {status: doc}
 
 
 INVALID_SPEC = error(

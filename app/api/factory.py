@@ -24,10 +24,10 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 
 from app import __version__
 from app.api import analyses, catalog, health, static
-from app.api.deps import require_access
+from app.api.deps import StatusReader, require_access
 from app.api.docs import mount_docs
 from app.api.errors import install_error_handlers
-from app.api.schemas import ErrorBody
+from app.api.examples import error_doc
 from app.contract.results import AnalysisResult
 from app.contract.spec import Spec
 from app.jobs.service import JobService
@@ -78,13 +78,22 @@ class BodyLimit:
         await self.app(scope, receive, send)
 
 
-def create_app(settings: Settings | None = None, service: JobService | None = None) -> FastAPI:
-    """The API. ``settings`` default to the environment's; ``service`` to the Redis/Celery one."""
+def create_app(
+    settings: Settings | None = None,
+    service: JobService | None = None,
+    status_reader: StatusReader | None = None,
+) -> FastAPI:
+    """The API. ``settings`` default to the environment's; ``service`` to the Redis/Celery one,
+    and then ``status_reader`` (the status poll's read on the event loop) to the asynchronous
+    Redis reader of the same store. With a ``service`` given and no ``status_reader``, status
+    reads go through the service in the thread pool."""
     settings = settings or get_settings()
     if service is None:
-        from app.jobs.bootstrap import build_service
+        from app.jobs.bootstrap import build_service, build_status_reader
 
         service = build_service(settings)
+        if status_reader is None:
+            status_reader = build_status_reader(settings)
     app = FastAPI(
         title="fuzzyride",
         version=__version__,
@@ -97,15 +106,11 @@ def create_app(settings: Settings | None = None, service: JobService | None = No
     mount_docs(app)
     app.state.settings = settings
     app.state.service = service
+    app.state.status_reader = status_reader
     install_error_handlers(app)
     guarded: dict[str, Any] = {
         "dependencies": [Depends(require_access)],
-        "responses": {
-            401: {
-                "model": ErrorBody,
-                "description": "a bearer token is required (FUZZYRIDE_API_TOKEN)",
-            }
-        },
+        "responses": error_doc(401, description="a bearer token is required (FUZZYRIDE_API_TOKEN)"),
     }
     app.include_router(analyses.router, **guarded)
     app.include_router(catalog.router, **guarded)

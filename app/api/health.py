@@ -26,7 +26,7 @@ _READY_CACHE_S = 2.0
     summary="The API process is up",
     responses={200: {"content": json_example({"status": "ok", "version": __version__})}},
 )
-def healthz() -> HealthView:
+async def healthz() -> HealthView:
     return HealthView(version=__version__)
 
 

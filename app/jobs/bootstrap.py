@@ -9,12 +9,19 @@ from __future__ import annotations
 
 from app.jobs.ports import TaskQueue
 from app.jobs.reaper import Reaper
-from app.jobs.redis_store import RedisJobStore, make_redis
+from app.jobs.redis_store import AsyncJobReader, RedisJobStore, make_async_redis, make_redis
 from app.jobs.runner import JobRunner
 from app.jobs.service import JobService
 from app.settings import Settings
 
-__all__ = ["build_queue", "build_reaper", "build_runner", "build_service", "build_store"]
+__all__ = [
+    "build_queue",
+    "build_reaper",
+    "build_runner",
+    "build_service",
+    "build_status_reader",
+    "build_store",
+]
 
 
 def build_store(settings: Settings) -> RedisJobStore:
@@ -30,6 +37,21 @@ def build_store(settings: Settings) -> RedisJobStore:
         idempotency_ttl_s=settings.idempotency_ttl_s,
         part_ttl_s=max(settings.visibility_timeout_s * 4, 24 * 3600),
     )
+
+
+def build_status_reader(settings: Settings) -> AsyncJobReader:
+    """The API's asynchronous status read (the same Redis and key prefix as :func:`build_store`);
+    it connects on its first read."""
+    url = settings.resolved_redis_url()
+
+    def connect() -> object:
+        return make_async_redis(
+            url,
+            socket_timeout=settings.redis_socket_timeout_s,
+            connect_timeout=settings.redis_connect_timeout_s,
+        )
+
+    return AsyncJobReader(connect, prefix=settings.key_prefix)
 
 
 def build_queue(settings: Settings) -> TaskQueue:

@@ -31,6 +31,7 @@ the integration tests read the same hash.
 
 from __future__ import annotations
 
+import asyncio
 import dataclasses
 import functools
 import hashlib
@@ -47,7 +48,16 @@ from app.jobs.errors import QueueFullError, StoreUnavailableError
 from app.jobs.model import FINISHED, Job, JobStatus
 from app.jobs.ports import Fence, JobOutcome, JobUpdate, ProgressUpdate, Reaped, Submission
 
-__all__ = ["RedisJobStore", "encode_value", "job_fields", "job_from_fields", "make_redis"]
+__all__ = [
+    "AsyncJobReader",
+    "RedisJobStore",
+    "encode_value",
+    "job_fields",
+    "job_from_fields",
+    "job_key",
+    "make_async_redis",
+    "make_redis",
+]
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -314,6 +324,15 @@ def _ms(seconds: float | None) -> int:
     return 0 if not seconds else max(round(seconds * 1000), 1)
 
 
+def _unavailable(exc: redis.exceptions.RedisError) -> StoreUnavailableError:
+    """The error for the user of a Redis failure (the same for the sync and the async client)."""
+    if isinstance(exc, redis.exceptions.ConnectionError | redis.exceptions.TimeoutError):
+        return StoreUnavailableError(
+            f"the job store (Redis) is unreachable: {exc}; try again shortly"
+        )
+    return StoreUnavailableError(f"the job store (Redis) failed: {exc}")
+
+
 def _translate(fn: Callable[P, R]) -> Callable[P, R]:
     """Redis failures become :class:`StoreUnavailableError` with a message for the user."""
 
@@ -321,26 +340,95 @@ def _translate(fn: Callable[P, R]) -> Callable[P, R]:
     def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
         try:
             return fn(*args, **kwargs)
-        except (redis.exceptions.ConnectionError, redis.exceptions.TimeoutError) as exc:
-            raise StoreUnavailableError(
-                f"the job store (Redis) is unreachable: {exc}; try again shortly"
-            ) from exc
         except redis.exceptions.RedisError as exc:
-            raise StoreUnavailableError(f"the job store (Redis) failed: {exc}") from exc
+            raise _unavailable(exc) from exc
 
     return wrapper
 
 
+def _client_options(socket_timeout: float, connect_timeout: float) -> dict[str, Any]:
+    """The options of the store's clients, blocking and asynchronous alike: text responses,
+    short timeouts [s], health checks."""
+    return {
+        "decode_responses": True,
+        "socket_timeout": socket_timeout,
+        "socket_connect_timeout": connect_timeout,
+        "health_check_interval": 15,
+        "retry_on_timeout": False,
+    }
+
+
 def make_redis(url: str, *, socket_timeout: float = 2.0, connect_timeout: float = 1.0) -> Any:
     """A Redis client for the store: text responses, short timeouts, health checks."""
-    return redis.Redis.from_url(
+    return redis.Redis.from_url(url, **_client_options(socket_timeout, connect_timeout))
+
+
+def make_async_redis(
+    url: str,
+    *,
+    socket_timeout: float = 2.0,
+    connect_timeout: float = 1.0,
+    max_connections: int = 32,
+) -> Any:
+    """A ``redis.asyncio`` client with the options of :func:`make_redis`, on a blocking pool of
+    at most ``max_connections`` connections: a request that finds them all busy waits for one
+    (up to ``socket_timeout`` [s], then :class:`StoreUnavailableError`) instead of opening a
+    connection per concurrent request."""
+    import redis.asyncio
+
+    pool = redis.asyncio.BlockingConnectionPool.from_url(
         url,
-        decode_responses=True,
-        socket_timeout=socket_timeout,
-        socket_connect_timeout=connect_timeout,
-        health_check_interval=15,
-        retry_on_timeout=False,
+        max_connections=max_connections,
+        timeout=socket_timeout,
+        **_client_options(socket_timeout, connect_timeout),
     )
+    return redis.asyncio.Redis(connection_pool=pool)
+
+
+def job_key(prefix: str, job_id: str, suffix: str = "") -> str:
+    """The key of a job's hash (``suffix`` empty) or of one of its other keys."""
+    return f"{prefix}:job:{job_id}{suffix}"
+
+
+class AsyncJobReader:
+    """The API's status read on ``redis.asyncio``: one ``HGETALL`` of the job's hash, awaited on
+    the event loop, so that a status request neither blocks the loop nor queues for a thread of
+    the pool (issue 12 §5). It reads the hash that :class:`RedisJobStore` writes and decodes it
+    with the same :func:`job_from_fields`.
+
+    ``connect`` makes a client (:func:`make_async_redis`). A ``redis.asyncio`` connection belongs
+    to the event loop it was opened on, so a client is made per loop: one in a server, a fresh
+    one whenever a test harness runs the app on a new loop."""
+
+    def __init__(self, connect: Callable[[], Any], *, prefix: str = "fuzzyride") -> None:
+        self._connect = connect
+        self.prefix = prefix
+        self._client: Any = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+
+    def _redis(self) -> Any:
+        loop = asyncio.get_running_loop()
+        if self._client is None or self._loop is not loop:
+            self._client, self._loop = self._connect(), loop
+        return self._client
+
+    async def get(self, job_id: str) -> Job | None:
+        """The job, or ``None`` if there is none with this id; :class:`StoreUnavailableError`
+        when Redis does not answer within its timeouts."""
+        try:
+            raw = await self._redis().hgetall(job_key(self.prefix, job_id))
+        except redis.exceptions.RedisError as exc:
+            raise _unavailable(exc) from exc
+        if not raw or "status" not in raw:
+            return None
+        return job_from_fields(raw)
+
+    async def aclose(self) -> None:
+        """Close the client of the running loop (a client of another loop is left to the GC)."""
+        client, self._client = self._client, None
+        if client is not None and self._loop is asyncio.get_running_loop():
+            await client.aclose()
+            await client.connection_pool.disconnect()
 
 
 @dataclass(eq=False, repr=False)  # no repr: the client's could name its credentials
@@ -372,7 +460,7 @@ class RedisJobStore:
     # ----------------------------------------------------------------- keys
 
     def key(self, job_id: str, suffix: str = "") -> str:
-        return f"{self.prefix}:job:{job_id}{suffix}"
+        return job_key(self.prefix, job_id, suffix)
 
     def artifact_key(self, job_id: str, name: str) -> str:
         return self.key(job_id, f":a:{name}")
