@@ -7,14 +7,24 @@ One niceness target per process tree: the first :func:`lower_priority` of a tree
 an exec'd ``celery worker``) only tops the niceness up to that target. So ``fuzzyride worker``
 (which lowers itself, then execs Celery) and Celery's pool-process init (which lowers again) end at
 ``base + increment``, not ``base + 2 x increment``.
+
+Niceness alone does not reach across sessions on a kernel with autogroup scheduling
+(``/proc/sys/kernel/sched_autogroup_enabled`` = 1, the default of many distributions' kernels):
+CPU time is shared between sessions first, and a process's niceness counts only against the
+processes of its own session. ``fuzzyride serve`` and the benchmarks start the worker in a session
+of its own, so a worker niced 10 or 19 there still took as much CPU as the API. A worker that
+leads its own session therefore also sets the niceness of its session's autogroup
+(``/proc/self/autogroup``, :func:`lower_autogroup`); one that does not (``fuzzyride worker``
+typed in a terminal) leaves the terminal's session alone.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+from pathlib import Path
 
-__all__ = ["NICE_ENV", "lower_priority", "priority_target"]
+__all__ = ["NICE_ENV", "lower_autogroup", "lower_priority", "priority_target"]
 
 log = logging.getLogger(__name__)
 
@@ -22,6 +32,8 @@ NICE_ENV = "FUZZYRIDE_NICE_TARGET"
 """The niceness that the worker processes of this tree run at (set by :func:`lower_priority`)."""
 
 _MAX_NICE = 19
+
+_AUTOGROUP = Path("/proc/self/autogroup")
 
 
 def priority_target(increment: int, environ: dict[str, str] | None = None) -> int:
@@ -50,4 +62,24 @@ def lower_priority(increment: int) -> int:
             current = os.nice(target - current)
         except OSError as exc:  # pragma: no cover - a sandbox that forbids nice
             log.warning("could not lower the worker's CPU priority: %s", exc)
+    lower_autogroup(target)
+    return current
+
+
+def lower_autogroup(target: int) -> int | None:
+    """If this process leads its own session, raise the niceness of the session's autogroup to
+    ``target`` (never lower it) and return the autogroup's niceness now; ``None`` where there is
+    nothing to do: not a session leader, no autogroup (a kernel without it, not Linux), or a
+    refused write (logged). Raising an autogroup's niceness needs no privilege."""
+    if os.getsid(0) != os.getpid():
+        return None
+    try:
+        current = int(_AUTOGROUP.read_text().split()[-1])  # "/autogroup-123 nice 0"
+        if current < target:
+            _AUTOGROUP.write_text(str(target))
+            current = int(_AUTOGROUP.read_text().split()[-1])
+    except (OSError, ValueError, IndexError) as exc:
+        if _AUTOGROUP.exists():
+            log.warning("could not lower the worker session's CPU priority: %s", exc)
+        return None
     return current

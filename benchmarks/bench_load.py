@@ -18,7 +18,7 @@ Everything runs here: a redis-server of its own on a free port, the API (``fuzzy
 --no-worker``) and the workers (``fuzzyride worker``) as subprocesses. The last line is
 machine-readable::
 
-    status_p50_ms=<f> status_p99_ms=<f> errors=<int> speedup_2_workers=<f>
+    status_p50_ms=<f> status_p95_ms=<f> status_p99_ms=<f> errors=<int> speedup_2_workers=<f>
 
 Run: ``python benchmarks/bench_load.py`` (about two minutes; ``--quick`` for a smaller large job).
 """
@@ -311,9 +311,11 @@ async def load_phase(
     max_requests: int,
     pause: float,
     kind: str = "raw",
+    submit_share: float = 0.05,
 ) -> dict[str, Any]:
     """``clients`` pollers, each with its own connection (as browsers have), waiting a random
-    ``0.5..1.5 x pause`` between requests; 1 request in 20 submits a small job."""
+    ``0.5..1.5 x pause`` between requests; a share ``submit_share`` of the requests (1 in 20)
+    submits a small job."""
     status_ms: list[float] = []
     submit_ms: list[float] = []
     lag_ms: list[float] = []
@@ -333,7 +335,7 @@ async def load_phase(
             await http.request("GET", "/healthz")  # connect first: a poller keeps it open
             while time.perf_counter() < deadline and counter["n"] < max_requests:
                 counter["n"] += 1
-                submit = rng.random() < 0.05
+                submit = rng.random() < submit_share
                 body = json.dumps(small_spec(counter["n"])).encode() if submit else None
                 t0 = time.perf_counter()
                 try:
@@ -408,13 +410,13 @@ def measured_phase(stack: Stack, args: argparse.Namespace, job_ids: list[str]) -
     return res
 
 
-def report_phase(title: str, res: dict[str, Any]) -> tuple[float, float]:
+def report_phase(title: str, res: dict[str, Any]) -> tuple[float, float, float]:
     status, submit, errors = res["status"], res["submit"], res["errors"]
-    s50, s99 = pct(status, 50), pct(status, 99)
+    s50, s95, s99 = pct(status, 50), pct(status, 95), pct(status, 99)
     print(f"{title}:")
     print(
-        f"  status: {len(status)} requests, p50 {s50:.1f} ms, p99 {s99:.1f} ms, "
-        f"max {max(status, default=float('nan')):.1f} ms"
+        f"  status: {len(status)} requests, p50 {s50:.1f} ms, p95 {s95:.1f} ms, "
+        f"p99 {s99:.1f} ms, max {max(status, default=float('nan')):.1f} ms"
     )
     print(
         f"  submit: {len(submit)} requests, p50 {pct(submit, 50):.1f} ms, "
@@ -432,7 +434,7 @@ def report_phase(title: str, res: dict[str, Any]) -> tuple[float, float]:
         f"{res['load'][0]:.1f} before, {res['load'][1]:.1f} after)",
         flush=True,
     )
-    return s50, s99
+    return s50, s95, s99
 
 
 def main() -> int:
@@ -507,7 +509,9 @@ def main() -> int:
                 f"{args.pause:g} s between requests, workers busy",
                 flush=True,
             )
-            s50, s99 = report_phase("workers busy", res := measured_phase(stack, args, long_ids))
+            s50, s95, s99 = report_phase(
+                "workers busy", res := measured_phase(stack, args, long_ids)
+            )
             for j in long_ids:
                 http.post(f"/api/v1/analyses/{j}/cancel")
         errors = res["errors"]
@@ -524,7 +528,8 @@ def main() -> int:
                 print(f"  one large job, {n} worker process(es): {walls[n]:.1f} s", flush=True)
             speedup = walls[1] / walls[2]
         print(
-            f"status_p50_ms={s50:.2f} status_p99_ms={s99:.2f} errors={len(errors)} "
+            f"status_p50_ms={s50:.2f} status_p95_ms={s95:.2f} status_p99_ms={s99:.2f} "
+            f"errors={len(errors)} "
             f"speedup_2_workers={speedup:.2f}"
         )
         return 0

@@ -16,7 +16,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _run(code: str, **env: str) -> dict[str, int]:
+def _run(code: str, *, own_session: bool = False, **env: str) -> dict[str, int]:
+    """``code`` in a fresh interpreter (in a session of its own with ``own_session``); its last
+    line of output, as JSON."""
     full = {k: v for k, v in os.environ.items() if k != "FUZZYRIDE_NICE_TARGET"}
     full.update(env)
     out = subprocess.run(
@@ -27,6 +29,7 @@ def _run(code: str, **env: str) -> dict[str, int]:
         text=True,
         timeout=60,
         check=True,
+        start_new_session=own_session,
     )
     doc: dict[str, int] = json.loads(out.stdout.strip().splitlines()[-1])
     return doc
@@ -112,3 +115,29 @@ def test_worker_env_records_the_target_of_the_worker_tree() -> None:
     assert env["FUZZYRIDE_NICE_TARGET"] == str(min(19, BASE + 7))
     assert env["FUZZYRIDE_REDIS_URL"] == "redis://127.0.0.1:1/0"
     assert os.getpriority(os.PRIO_PROCESS, 0) == BASE  # computing it nices nobody
+
+
+_AUTOGROUP = Path("/proc/self/autogroup")
+
+
+@pytest.mark.skipif(not _AUTOGROUP.exists(), reason="no autogroup scheduling on this kernel")
+def test_a_session_leader_lowers_its_autogroup_and_a_member_does_not() -> None:
+    """Niceness counts only inside a session under autogroup scheduling: a worker that leads its
+    own session (as ``fuzzyride serve`` starts it) must also nice the session's autogroup, or it
+    takes as much CPU as the API; a worker inside someone else's session (a terminal's) must
+    leave that session's autogroup alone."""
+    code = """
+        import json, os
+        from app.priority import lower_priority
+        def group(): return int(open("/proc/self/autogroup").read().split()[-1])
+        before = group()
+        lower_priority(6)
+        leader = int(os.getsid(0) == os.getpid())
+        print(json.dumps(dict(before=before, after=group(), leader=leader)))
+    """
+    runs = {own: _run(code, own_session=own) for own in (True, False)}
+    mine = int(_AUTOGROUP.read_text().split()[-1])
+    leader, member = runs[True], runs[False]
+    assert leader["leader"] == 1 and member["leader"] == 0
+    assert leader["before"] == 0 and leader["after"] == min(19, BASE + 6)
+    assert member["before"] == member["after"] == mine  # the runner's session: untouched
