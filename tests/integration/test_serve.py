@@ -113,6 +113,13 @@ def _nice(pid: int) -> int:
     return int(fields[16])
 
 
+def _autogroup_nice(pid: int) -> int | None:
+    """The niceness of a process's session autogroup (``/autogroup-N nice K``), or None without
+    autogroup scheduling."""
+    path = Path(f"/proc/{pid}/autogroup")
+    return int(path.read_text().split()[-1]) if path.exists() else None
+
+
 def _exe(pid: int) -> Path:
     return Path(os.readlink(f"/proc/{pid}/exe")).resolve()
 
@@ -206,6 +213,12 @@ def test_serve_without_redis_on_path_embeds_the_bundled_one_behind_a_password(
         assert pool, "the worker's pool process"
         assert [_nice(p) for p in worker_pids + pool] == [want] * (len(worker_pids) + len(pool))
         assert _nice(proc.pid) == base_nice and _nice(redis_pids[0]) == base_nice
+        # under autogroup scheduling niceness counts only within a session: the worker's own
+        # session is niced as a whole, the API's is not
+        api_group = _autogroup_nice(proc.pid)
+        if api_group is not None:
+            assert api_group == 0  # serve leads a session of its own here: a new autogroup
+            assert {_autogroup_nice(p) for p in worker_pids + pool} == {want}
 
         # --- job to result over HTTP
         with httpx.Client(base_url=base, timeout=30) as http:
