@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import asyncio
 import json
+import uuid
 from collections.abc import Iterator
 from typing import Any
 
 import pytest
+import redis
 from fastapi.testclient import TestClient
 from pydantic import ValidationError
 
@@ -20,6 +22,7 @@ from app.api import create_app
 from app.jobs.artifacts import export_csv
 from app.jobs.errors import StoreUnavailableError
 from app.jobs.model import Job, JobStatus
+from app.jobs.ports import Submission
 from app.jobs.redis_store import (
     AsyncJobReader,
     RedisJobStore,
@@ -213,7 +216,7 @@ def test_async_reader_decodes_the_store_hash_on_any_loop(prefix: str) -> None:
         warnings=["one", "two"],
         cancel_requested=True,
     )
-    store.create(job, "{}")
+    store.create(Submission(job, "{}"))
     reader = AsyncJobReader(lambda: make_async_redis(LOCAL_REDIS), prefix=prefix)
 
     async def read(job_id: str) -> Job | None:
