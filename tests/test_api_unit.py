@@ -10,8 +10,9 @@ from __future__ import annotations
 import asyncio
 import json
 import uuid
-from collections.abc import Iterator
-from typing import Any
+from collections.abc import Coroutine, Iterator
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, TypeVar
 
 import pytest
 import redis
@@ -199,6 +200,16 @@ def test_status_read_awaits_the_reader_and_matches_the_service_view(
     assert client.get(f"/api/v1/analyses/{job['id']}").json() == cancelled
 
 
+T = TypeVar("T")
+
+
+def _run_on_own_loop(coro: Coroutine[Any, Any, T]) -> T:
+    """``asyncio.run`` in a thread of its own: an event loop that an earlier test left running
+    in this thread (Playwright's sync API keeps one) must not matter."""
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        return pool.submit(asyncio.run, coro).result()
+
+
 def test_async_reader_decodes_the_store_hash_on_any_loop(prefix: str) -> None:
     """The reader decodes what RedisJobStore wrote (every field), makes a client per event loop
     (a redis.asyncio connection belongs to one), and answers None for an unknown id."""
@@ -225,15 +236,15 @@ def test_async_reader_decodes_the_store_hash_on_any_loop(prefix: str) -> None:
         finally:
             await reader.aclose()
 
-    assert asyncio.run(read(job.id)) == job
-    assert asyncio.run(read(job.id)) == job  # a second loop: a second client
-    assert asyncio.run(read("f" * 32)) is None
+    assert _run_on_own_loop(read(job.id)) == job
+    assert _run_on_own_loop(read(job.id)) == job  # a second loop: a second client
+    assert _run_on_own_loop(read("f" * 32)) is None
 
 
 def test_async_reader_unreachable_is_store_unavailable() -> None:
     reader = AsyncJobReader(lambda: make_async_redis("redis://127.0.0.1:1/0", connect_timeout=0.2))
     with pytest.raises(StoreUnavailableError, match="unreachable"):
-        asyncio.run(reader.get("a" * 32))
+        _run_on_own_loop(reader.get("a" * 32))
 
 
 def test_idempotency(client: TestClient) -> None:
