@@ -120,7 +120,16 @@ def test_worker_env_records_the_target_of_the_worker_tree() -> None:
 _AUTOGROUP = Path("/proc/self/autogroup")
 
 
-@pytest.mark.skipif(not _AUTOGROUP.exists(), reason="no autogroup scheduling on this kernel")
+def _autogroup_nice() -> int | None:
+    """This process's autogroup niceness, or ``None`` where the kernel shows none: the file is
+    missing, or empty (autogroup disabled at boot, as on some CI kernels, prints nothing)."""
+    try:
+        return int(_AUTOGROUP.read_text().split()[-1])  # "/autogroup-123 nice 0"
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+@pytest.mark.skipif(_autogroup_nice() is None, reason="no autogroup scheduling on this kernel")
 def test_a_session_leader_lowers_its_autogroup_and_a_member_does_not() -> None:
     """Niceness counts only inside a session under autogroup scheduling: a worker that leads its
     own session (as ``fuzzyride serve`` starts it) must also nice the session's autogroup, or it
@@ -129,15 +138,21 @@ def test_a_session_leader_lowers_its_autogroup_and_a_member_does_not() -> None:
     code = """
         import json, os
         from app.priority import lower_priority
-        def group(): return int(open("/proc/self/autogroup").read().split()[-1])
+        def group():
+            try:
+                return int(open("/proc/self/autogroup").read().split()[-1])
+            except (OSError, ValueError, IndexError):
+                return None
         before = group()
         lower_priority(6)
         leader = int(os.getsid(0) == os.getpid())
         print(json.dumps(dict(before=before, after=group(), leader=leader)))
     """
     runs = {own: _run(code, own_session=own) for own in (True, False)}
-    mine = int(_AUTOGROUP.read_text().split()[-1])
+    mine = _autogroup_nice()
     leader, member = runs[True], runs[False]
     assert leader["leader"] == 1 and member["leader"] == 0
+    if leader["before"] is None:
+        pytest.skip("a new session shows no autogroup on this kernel")
     assert leader["before"] == 0 and leader["after"] == min(19, BASE + 6)
     assert member["before"] == member["after"] == mine  # the runner's session: untouched
