@@ -319,17 +319,18 @@ def _basis_row(
             out[k] += wj * basis[j, k]
 
 
+#: A table's arrays for the kernels: the cells' coefficients ``coef`` ``(cells, p, d + 1)`` (empty
+#: for crisp v), the basis rows ``basis`` ``(p, N)`` (empty with cells) and ``1/Δx`` (0 without
+#: cells).
+_Arrays = tuple[FloatArray, FloatArray, float]
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _row(
-    coef: NDArray[np.float64],
-    basis: NDArray[np.float64],
-    weights: NDArray[np.float64],
-    step: NDArray[np.float64],
-    inv_dx: float,
-    out: NDArray[np.float64],
-    r: int,
+    table: _Arrays, weights: FloatArray, step: FloatArray, out: FloatArray, r: int
 ) -> None:  # pragma: no cover - compiled
     """Row ``r`` of ``out`` (``R, N``): from the cells if there are any, else from the basis."""
+    coef, basis, inv_dx = table
     if coef.shape[0] > 0:
         _cell_row(coef, weights[r], step[r], inv_dx, out[r])
     else:
@@ -338,17 +339,12 @@ def _row(
 
 @njit(cache=True, nogil=True, parallel=True)
 def _rows(
-    coef: NDArray[np.float64],
-    basis: NDArray[np.float64],
-    weights: NDArray[np.float64],
-    step: NDArray[np.float64],
-    inv_dx: float,
-    out: NDArray[np.float64],
+    table: _Arrays, weights: FloatArray, step: FloatArray, out: FloatArray
 ) -> None:  # pragma: no cover - compiled
     """Every row of ``out``, spread over numba's current thread count (each row the same code;
     one thread runs them in the calling thread)."""
     for r in prange(out.shape[0]):
-        _row(coef, basis, weights, step, inv_dx, out, r)
+        _row(table, weights, step, out, r)
 
 
 def _monomial_matrix(d: int) -> NDArray[np.longdouble]:
@@ -513,7 +509,7 @@ class Iso8608Table:
         if n_threads != previous:
             numba.set_num_threads(n_threads)
         try:
-            _rows(self._coef, self._basis, wts, step, inv_dx, out)
+            _rows((self._coef, self._basis, inv_dx), wts, step, out)
         finally:
             if n_threads != previous:
                 numba.set_num_threads(previous)
