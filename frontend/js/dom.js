@@ -53,6 +53,30 @@ export function mount(view) {
   return () => view.destroy();
 }
 
+/** A page's view: it draws into `root` from start() until destroy(); once destroyed, an answer
+ *  still on its way is dropped (`destroyed`) and no timer of repeat() fires again. */
+export class View {
+  constructor(root) {
+    this.root = root;
+    this.destroyed = false;
+    this.timer = null;
+  }
+
+  destroy() {
+    this.destroyed = true;
+    clearTimeout(this.timer);
+  }
+
+  /** Run `step` (async) now, and again after the delay in ms it returns (null: stop), until the
+   *  view is destroyed; a call replaces the run already scheduled. */
+  async repeat(step) {
+    clearTimeout(this.timer);
+    if (this.destroyed) return;
+    const delay = await step();
+    if (delay !== null && !this.destroyed) this.timer = setTimeout(() => this.repeat(step), delay);
+  }
+}
+
 let uid = 0;
 /** A document-unique id with a readable prefix. */
 export function uniqueId(prefix = "id") {

@@ -2,7 +2,7 @@
 // the error of a failed job; the results once it succeeded.
 
 import { ApiError, NetworkError, endpoints } from "./api.js";
-import { append, clear, h, mount } from "./dom.js";
+import { View, append, clear, h, mount } from "./dom.js";
 import { dateTime, duration, int, percent } from "./format.js";
 import { setDraft } from "./draft.js";
 import { renderResults } from "./results.js";
@@ -25,15 +25,13 @@ export function mountJob(root, id) {
   return mount(new JobView(root, id));
 }
 
-class JobView {
+class JobView extends View {
   constructor(root, id) {
-    this.root = root;
+    super(root);
     this.id = id;
     this.job = null;
     this.fetchedAt = 0;
-    this.timer = null;
     this.ticker = null;
-    this.destroyed = false;
     this.resultsCleanup = null;
     this.message = "";
   }
@@ -45,34 +43,35 @@ class JobView {
   }
 
   destroy() {
-    this.destroyed = true;
-    clearTimeout(this.timer);
+    super.destroy();
     clearInterval(this.ticker);
     if (this.resultsCleanup) this.resultsCleanup();
   }
 
-  async poll() {
-    clearTimeout(this.timer);
-    if (this.destroyed) return;
-    let delay = POLL_MS;
+  /** Read the job now and while it is active (a call replaces the read already scheduled). */
+  poll() {
+    return this.repeat(() => this.read());
+  }
+
+  /** One read of the job; the delay to the next (null: none). */
+  async read() {
     try {
       const job = await endpoints.job(this.id);
-      if (this.destroyed) return;
+      if (this.destroyed) return null;
       this.fetchedAt = performance.now();
       this.update(job);
-      if (!ACTIVE.has(job.status)) return;
+      return ACTIVE.has(job.status) ? POLL_MS : null;
     } catch (err) {
-      if (this.destroyed) return;
+      if (this.destroyed) return null;
       if (err instanceof ApiError && err.status === 404) {
         this.notFound(err);
-        return;
+        return null;
       }
-      delay = err instanceof NetworkError || (err instanceof ApiError && err.status === 503) ? 2500 : 2000;
       if (!this.job) {
         clear(this.root).append(h("p", { class: "notice error" }, `Could not load the analysis: ${err.message}. Retrying…`));
       }
+      return err instanceof NetworkError || (err instanceof ApiError && err.status === 503) ? 2500 : 2000;
     }
-    this.timer = setTimeout(() => this.poll(), delay);
   }
 
   notFound(err) {

@@ -1,7 +1,7 @@
 // The jobs list (#/jobs): status, name, creation time, progress; past results reopen.
 
 import { ApiError, endpoints } from "./api.js";
-import { clear, h, mount } from "./dom.js";
+import { View, clear, h, mount } from "./dom.js";
 import { ago, dateTime, duration, int, percent } from "./format.js";
 import { ACTIVE, progressClass, statusBadge } from "./job.js";
 
@@ -14,12 +14,10 @@ export function mountJobs(root) {
   return mount(new JobsView(root));
 }
 
-class JobsView {
+class JobsView extends View {
   constructor(root) {
-    this.root = root;
+    super(root);
     this.limit = PAGE;
-    this.timer = null;
-    this.destroyed = false;
   }
 
   start() {
@@ -48,29 +46,27 @@ class JobsView {
     this.refresh();
   }
 
-  destroy() {
-    this.destroyed = true;
-    clearTimeout(this.timer);
+  /** Read the page now and again later, sooner while a job is active (a call replaces the read
+   *  already scheduled). */
+  refresh() {
+    return this.repeat(() => this.read());
   }
 
-  async refresh() {
-    clearTimeout(this.timer);
-    if (this.destroyed) return;
-    let delay = 10_000;
+  /** One read of the page; the delay to the next. */
+  async read() {
     try {
       const page = await endpoints.jobs(0, this.limit);
-      if (this.destroyed) return;
+      if (this.destroyed) return null;
       this.render(page);
       const active = page.items.filter((j) => ACTIVE.has(j.status)).length;
       activeJobs.dispatchEvent(new CustomEvent("count", { detail: active }));
-      if (active) delay = 1500;
+      return active ? 1500 : 10_000;
     } catch (err) {
-      if (this.destroyed) return;
+      if (this.destroyed) return null;
       this.status.textContent = `Could not load the jobs: ${err.message}`;
       this.status.className = "notice error";
-      delay = err instanceof ApiError && err.status !== 503 ? 10_000 : 3000;
+      return err instanceof ApiError && err.status !== 503 ? 10_000 : 3000;
     }
-    this.timer = setTimeout(() => this.refresh(), delay);
   }
 
   render(page) {

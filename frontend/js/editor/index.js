@@ -9,7 +9,7 @@
 //   road-classes.js, profile.js (no DOM, unit-tested under frontend/tests/).
 
 import { connection, endpoints } from "../api.js";
-import { clear, debounce, h, mount, saveText } from "../dom.js";
+import { View, clear, debounce, h, mount, saveText } from "../dom.js";
 import { draft, loadDraft, saveDraft, setDraft } from "../draft.js";
 import { safeName } from "../format.js";
 import { CheckPanel } from "./check-panel.js";
@@ -22,10 +22,9 @@ export function mountEditor(root) {
   return mount(new EditorView(root));
 }
 
-class EditorView {
+class EditorView extends View {
   constructor(root) {
-    this.root = root;
-    this.destroyed = false;
+    super(root);
     this.form = new FormContext(root, () => this.changed());
     this.check = new CheckPanel(this.form);
     this.persist = debounce(() => saveDraft(), 300);
@@ -62,7 +61,7 @@ class EditorView {
   }
 
   destroy() {
-    this.destroyed = true;
+    super.destroy();
     this.check.destroy();
     this.persist.flush();
     connection.removeEventListener("change", this.onConnection);
