@@ -24,6 +24,7 @@ from app.contract.spec import Spec
 from app.engine.fuzzy import FuzzyNumber, alpha_box
 from app.engine.propagate import alpha_key, stream
 from app.engine.search import RunningHull, box_vertices, uniform_rows
+from app.engine.sobol import scrambled_sobol
 
 __all__ = ["run_level_part"]
 
@@ -38,16 +39,15 @@ def _seed_for(spec: Spec, *labels: object) -> int:
 def _pool_points(
     spec: Spec, inputs: Mapping[str, FuzzyNumber], alpha: float, size: int
 ) -> NDArray[np.float64]:
-    """Scrambled Sobol points in the α-box, shape ``(size, d)`` (seeded from the spec)."""
-    from scipy.stats import qmc
-
+    """Scrambled Sobol points in the α-box, shape ``(size, d)`` (seeded from the spec): those of
+    ``scipy.stats.qmc.Sobol``, by :func:`~app.engine.sobol.scrambled_sobol` (no scipy.stats
+    import)."""
     lo, hi = alpha_box(list(inputs.values()), alpha)
     d = lo.size
     if size == 0 or d == 0:
         return np.empty((0, d))
-    sampler = qmc.Sobol(d, scramble=True, seed=_seed_for(spec, "envelope-pool", repr(alpha)))
     m = int(np.ceil(np.log2(size)))
-    u = sampler.random_base2(m)[:size]
+    u = scrambled_sobol(d, _seed_for(spec, "envelope-pool", repr(alpha)), m)[:size]
     return np.asarray(lo + u * (hi - lo))
 
 

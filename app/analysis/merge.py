@@ -294,6 +294,20 @@ def _trace(tr: TraceDoc) -> ConvergenceTrace:
     )
 
 
+def _distinct_points(
+    env: LevelEnvelope, i: int
+) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """``np.unique(pts, axis=0, return_inverse=True)`` of the points attaining output ``i``'s
+    lower then upper envelope (``2N`` rows), found through their row indices: the distinct
+    indices first (an integer sort), then the distinct rows among those few. The same table and
+    inverse as the unique of the ``2N`` rows (it depends only on the rows' values), without its
+    sort of ``2N`` structured rows, which took ~0.05 s per output and level."""
+    idx = np.concatenate([env.lower_idx[i], env.upper_idx[i]])
+    rows, inv_idx = np.unique(idx, return_inverse=True)
+    uniq, inv_rows = np.unique(env.table()[rows], axis=0, return_inverse=True)
+    return uniq, np.asarray(inv_rows.reshape(-1)[inv_idx.reshape(-1)], dtype=np.intp)
+
+
 def _envelope_level(
     names: Sequence[str],
     i: int,
@@ -310,9 +324,7 @@ def _envelope_level(
             np.max(np.abs(full.upper[i] - half.upper[i])),
         )
     )
-    pts = np.concatenate([full.points("lower", i), full.points("upper", i)])
-    uniq, inverse = np.unique(pts, axis=0, return_inverse=True)
-    inverse = inverse.reshape(-1)
+    uniq, inverse = _distinct_points(full, i)
     n = lower.size
     consistency = None
     hist = [b for b in history if b.alpha == alpha]

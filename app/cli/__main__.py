@@ -1,5 +1,5 @@
 """``python -m app.cli``: the same entry point as the ``fuzzyride`` console script."""
 
-from app.cli.main import main
+from app.cli.main import entry
 
-raise SystemExit(main())
+entry()

@@ -11,6 +11,7 @@ tire's lift-off) go to stderr as lines ``warning: ...``; they never change the e
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import json
 import os
@@ -521,6 +522,10 @@ def _fail(message: str, code: int) -> NoReturn:
     raise SystemExit(code)
 
 
+_ran: list[str] = []
+"""The commands :func:`main` has completed in this process (for :func:`entry`)."""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``fuzzyride`` console script."""
     parser = build_parser()
@@ -529,7 +534,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     try:
-        return int(args.func(args))
+        code = int(args.func(args))
+        _ran.append(str(args.command))
+        return code
     except UsageError as exc:
         _fail(str(exc), EXIT_USAGE)
     except KeyboardInterrupt:
@@ -540,5 +547,31 @@ def main(argv: Sequence[str] | None = None) -> int:
         _fail(f"{type(exc).__name__}: {exc} (set FUZZYRIDE_DEBUG=1 for a traceback)", 1)
 
 
+_LEAVE_AT_ONCE = ("run", "simulate")
+"""Commands after which :func:`entry` skips the interpreter's teardown (their output is written
+and flushed; nothing of theirs is left to clean up)."""
+
+
+def entry(argv: Sequence[str] | None = None) -> NoReturn:
+    """The ``fuzzyride`` console script and ``python -m app.cli``: :func:`main`, then exit.
+
+    After a successful ``run`` or ``simulate`` the process leaves by ``os._exit`` once stdout
+    and stderr are flushed and the ``atexit`` handlers have run: the interpreter's teardown
+    (freeing every module of numpy, scipy, numba, plotly and pydantic, and joining the idle
+    threads of the thread pools) took 0.3-0.5 s of a 3 s ``fuzzyride run`` and does nothing
+    the user sees. Every other command, and any failure, exits normally.
+    """
+    code = main(argv)
+    if code == 0 and _ran[-1:] and _ran[-1] in _LEAVE_AT_ONCE:
+        import atexit
+
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        atexit._run_exitfuncs()
+        os._exit(0)
+    raise SystemExit(code)
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    entry()
