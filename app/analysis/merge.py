@@ -294,9 +294,7 @@ def _trace(tr: TraceDoc) -> ConvergenceTrace:
     )
 
 
-def _distinct_points(
-    env: LevelEnvelope, i: int
-) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+def _distinct_points(env: LevelEnvelope, i: int) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
     """``np.unique(pts, axis=0, return_inverse=True)`` of the points attaining output ``i``'s
     lower then upper envelope (``2N`` rows), found through their row indices: the distinct
     indices first (an integer sort), then the distinct rows among those few. The same table and

@@ -42,9 +42,9 @@ def _direction_data() -> tuple[NDArray[np.uint64], NDArray[np.uint64]] | None:
     return poly, vinit
 
 
-def _direction_numbers(d: int, poly: NDArray[np.uint64], vinit: NDArray[np.uint64]) -> list[
-    list[int]
-]:
+def _direction_numbers(
+    d: int, poly: NDArray[np.uint64], vinit: NDArray[np.uint64]
+) -> list[list[int]]:
     """The ``(d, bits)`` direction numbers before scrambling (scipy's ``_initialize_v``)."""
     bits = _BITS
     v = [[0] * bits for _ in range(d)]
