@@ -20,7 +20,10 @@ One part does it all (a spectral evaluation costs microseconds, not a 10⁴-step
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import functools
+import queue
+import threading
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -80,25 +83,65 @@ def spectral_alias(output: str) -> str:
     return "tire_force" if output == "contact_force" else output
 
 
+class _Folder:
+    """Runs the envelope folds of a part in one background thread, in the order submitted.
+
+    A fold (the compiled, GIL-free :func:`~app.engine.spectral_envelope.update_gain_envelope`
+    and the road PSD) does not feed the search, so it need not hold it up: the search thread
+    hands each batch over and goes on, and the first fold's load of the compiled code (~0.3 s,
+    the numba start-up) overlaps the first searches. An envelope is the per-frequency min/max
+    of the batches folded in and its count their sum, so it does not depend on when they are
+    folded: the envelopes are bitwise those of folding in the search thread. :meth:`drain`
+    waits for every fold submitted (and re-raises a fold's error) before an envelope is read.
+    """
+
+    def __init__(self) -> None:
+        self._tasks: queue.Queue[Callable[[], None] | None] = queue.Queue()
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._work, name="fuzzyride-fold", daemon=True)
+        self._thread.start()
+
+    def submit(self, task: Callable[[], None]) -> None:
+        self._raise()
+        self._tasks.put(task)
+
+    def drain(self) -> None:
+        self._tasks.join()
+        self._raise()
+
+    def close(self) -> None:
+        self._tasks.put(None)
+        self._thread.join()
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            raise self._error
+
+    def _work(self) -> None:
+        while True:
+            task = self._tasks.get()
+            try:
+                if task is None:
+                    return
+                if self._error is None:
+                    task()
+            except BaseException as exc:  # handed to the search thread by submit/drain
+                self._error = exc
+            finally:
+                self._tasks.task_done()
+
+
 def _targets(spec: Spec) -> list[str]:
     return [f"{o}.{s}" for o, stats in spec.spectral_targets().items() for s in stats]
 
 
 def run_spectral_part(ctx: PartContext, part: Part, run: PartRun) -> SpectralPartResult:
     """Bound the spectral statistics at every α and collect the FRF/PSD envelopes (always
-    encoded: ``run.threads`` and ``run.encode`` do not apply)."""
-    spec = ctx.spec
-    report, should_stop = run.report, run.should_stop
-    road = spectral_road(spec)
-    points = spec.analysis.spectral_settings().points
-    wanted = spec.spectral_targets()
-    outputs = [o for o, s in wanted.items() if s]
-    engine_outputs = sorted({spectral_alias(o) for o in outputs})
-    targets = _targets(spec)
-    f = frf_grid(spec)
-    d = len(ctx.names)
+    encoded: ``run.threads`` and ``run.encode`` do not apply). The envelope folds run in a
+    thread of their own (:class:`_Folder`)."""
+    road = spectral_road(ctx.spec)
+    f = frf_grid(ctx.spec)
     levels: dict[float, GainEnvelope] = {}
-    current: list[float] = [1.0]
 
     def fold(values: Mapping[str, NDArray[np.float64]], env: GainEnvelope) -> None:
         road_cols = np.stack([values[k] for k in _ROAD_KEYS], axis=1)
@@ -112,12 +155,41 @@ def run_spectral_part(ctx: PartContext, part: Part, run: PartRun) -> SpectralPar
         g = road_psd({k: uniq[:, j] for j, k in enumerate(_ROAD_KEYS)}, road, f)
         env.add(values, g)
 
+    folder = _Folder()
+    try:
+        return _run(ctx, part, run, fold, folder, levels, f)
+    finally:
+        folder.close()
+
+
+def _run(
+    ctx: PartContext,
+    part: Part,
+    run: PartRun,
+    fold: Callable[[Mapping[str, NDArray[np.float64]], GainEnvelope], None],
+    folder: _Folder,
+    levels: dict[float, GainEnvelope],
+    f: NDArray[np.float64],
+) -> SpectralPartResult:
+    """:func:`run_spectral_part` with its folds run by ``folder``."""
+    spec = ctx.spec
+    report, should_stop = run.report, run.should_stop
+    road = spectral_road(spec)
+    points = spec.analysis.spectral_settings().points
+    wanted = spec.spectral_targets()
+    outputs = [o for o, s in wanted.items() if s]
+    engine_outputs = sorted({spectral_alias(o) for o in outputs})
+    targets = _targets(spec)
+    d = len(ctx.names)
+    current: list[float] = [1.0]
+
     def model(batch: Mapping[str, NDArray[np.float64]]) -> dict[str, Any]:
         values = spectral_values(spec, batch)
         key = current[0]
         if key not in levels:
             levels[key] = GainEnvelope(f)
-        fold(values, levels[key])
+        env = levels[key]
+        folder.submit(functools.partial(fold, values, env))
         stats = spectral_statistics(
             values, road, engine_outputs, sorted({t.split(".")[1] for t in targets}), points
         )
@@ -130,6 +202,7 @@ def run_spectral_part(ctx: PartContext, part: Part, run: PartRun) -> SpectralPar
         checker(should_stop)()
         values = model({})
         prop = _crisp_propagation(values, targets, spec.alpha_levels)
+        folder.drain()
         for a in spec.alpha_levels:
             levels.setdefault(float(a), levels[1.0].copy())
     else:
@@ -156,14 +229,17 @@ def run_spectral_part(ctx: PartContext, part: Part, run: PartRun) -> SpectralPar
         )
         for stage, pts in (("first", pool[:half_pool]), ("second", pool[half_pool:])):
             if stage == "second":
+                folder.drain()
                 halves[float(a)] = env.copy()
             for start in range(0, pts.shape[0], _POOL_CHUNK):
                 check()
                 chunk = pts[start : start + _POOL_CHUNK]
-                fold(spectral_values(spec, ctx.batch(chunk)), env)
+                values = spectral_values(spec, ctx.batch(chunk))
+                folder.submit(functools.partial(fold, values, env))
                 pool_evals += chunk.shape[0]
         done = (sorted(spec.alpha_levels).index(a) + 1) / len(spec.alpha_levels)
         report(0.9 + 0.1 * done, f"spectral: FRF envelope pool at alpha {a:g}")
+    folder.drain()
     envelopes = {
         a: SpectralEnvelopeDoc(
             lower=EncodedArray.of(env.lower),
