@@ -428,3 +428,36 @@ def test_light_damping_needs_more_points_as_documented() -> None:
     got = sp.spectral_statistics(P, PAPER_ROAD, ["acceleration", "tire_force"], ["rms"], points=8)
     for name in ("acceleration", "tire_force"):
         np.testing.assert_allclose(got[name]["rms"], ref[name]["rms"], rtol=1e-4)
+
+
+@pytest.mark.parametrize("rows", [7, 300, 1300])
+def test_statistics_of_a_row_do_not_depend_on_the_batch(rows: int) -> None:
+    """Each row's statistics come from that row alone, bit for bit, whatever batch it is in: the
+    chunking by :data:`app.engine.spectral._CHUNK_ROWS` relies on it, and so does any split of
+    the spectral searches between parts (a search's batches then hold other rows)."""
+    rng = np.random.default_rng(rows)
+    p: dict[str, Any] = {
+        "model.m1": rng.uniform(250.0, 350.0, rows),
+        "model.m2": rng.uniform(25.0, 45.0, rows),
+        "model.k1": rng.uniform(15e3, 30e3, rows),
+        "model.c1": rng.uniform(1e3, 4e3, rows),
+        "model.k2": rng.uniform(1.2e5, 2e5, rows),
+        "model.g": np.full(rows, 9.81),
+        "road.G0": rng.uniform(1e-4, 6e-4, rows),
+        "road.n0": np.full(rows, 0.1),
+        "road.w": rng.uniform(1.5, 2.5, rows),
+        "road.velocity": rng.uniform(10.0, 30.0, rows),
+    }
+    road = sp.SpectralRoad((0.011, 2.83), 10.0)
+    whole = sp.spectral_statistics(p, road)
+    cut = rows // 3
+    parts = [
+        sp.spectral_statistics({k: v[sl] for k, v in p.items()}, road)
+        for sl in (slice(0, cut), slice(cut, rows))
+    ]
+    single = sp.spectral_statistics({k: v[rows - 1 : rows] for k, v in p.items()}, road)
+    for out, stats in whole.items():
+        for stat, values in stats.items():
+            joined = np.concatenate([parts[0][out][stat], parts[1][out][stat]])
+            assert np.array_equal(joined.view(np.uint64), values.view(np.uint64)), (out, stat)
+            assert single[out][stat].view(np.uint64)[0] == values.view(np.uint64)[-1]
