@@ -24,6 +24,7 @@ from app.rendering.glossary import GLOSSARY, glossary_markdown, term
 from app.rendering.report import (
     SECTIONS,
     ReportSection,
+    _num,
     register_section,
     render_report,
     report_sections,
@@ -283,6 +284,25 @@ def test_bound_tables_end_with_notes_and_flag_the_misses(report: str) -> None:
     assert "upper from vertex (proven miss)" in acc
     assert acc.count("class='n miss'") == 1  # the value taken from the cross-check is shaded
     assert "lower clamped" in acc
+
+
+def test_every_history_statistic_gets_its_table_with_the_catalog_wording(
+    result: AnalysisResult,
+) -> None:
+    """A result holding weighted-RMS bounds tables them like the extremes and the RMS, captioned
+    with the catalog's wording of each statistic (the figures' titles use the same)."""
+    acc = result.outputs["acceleration"]
+    wrms = [b.model_copy(update={"lower": 0.5 * b.lower, "upper": 0.5 * b.upper}) for b in acc.rms]
+    outputs = dict(result.outputs)
+    outputs["acceleration"] = acc.model_copy(update={"weighted_rms": wrms})
+    html_text = render_report(result.model_copy(update={"outputs": outputs}))
+    tables = re.findall(r"<table class='bounds'>.*?</table>", html_text, re.S)
+    captions = [_text(t.split("</caption>", 1)[0]) for t in tables]
+    assert len(tables) == 4, captions
+    assert captions[0].endswith(": extreme values over the time history")
+    assert captions[1].endswith(": RMS over time")
+    assert captions[2].endswith(": ISO 2631-1 Wk-weighted RMS over time")
+    assert _num(wrms[0].upper) in _text(tables[2])
 
 
 # --------------------------------------------------------------------------- print

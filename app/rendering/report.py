@@ -32,7 +32,6 @@ from typing import NamedTuple
 import plotly.graph_objects as go
 import plotly.offline
 
-from app.contract import catalog
 from app.contract.results import AnalysisResult, Bound, OutputResult
 from app.engine.iso2631 import COMFORT_SCALE
 from app.engine.road import class_wording
@@ -46,6 +45,7 @@ from app.rendering.figures import (
     output_label,
     pretty_unit,
 )
+from app.rendering.figures.series import HISTORY_STATISTICS, BoundSeries, bound_series
 from app.rendering.glossary import glossary_html
 
 __all__ = [
@@ -353,26 +353,17 @@ def _input_units(result: AnalysisResult, names: list[str]) -> str:
 
 def _bound_table(
     result: AnalysisResult,
-    oname: str,
-    out: OutputResult,
-    rms: bool,
+    series: BoundSeries,
     *,
-    rows: Sequence[Bound] | None = None,
-    value_unit: str | None = None,
-    what: str | None = None,
     note: Callable[[Bound], list[str]] | None = None,
 ) -> str:
-    """The α-cut table of one bounded statistic: by default the output's extremes (or RMS with
-    ``rms``); ``rows``/``value_unit``/``what`` for another statistic, ``note`` for extra notes."""
-    source = rows if rows is not None else (out.rms if rms else out.history)
-    bounds: list[Bound] = sorted(source, key=lambda b: b.alpha)
-    unit = _e(pretty_unit(out.unit if value_unit is None else value_unit))
+    """The α-cut table of one bounded statistic (history or spectral); ``note`` adds notes."""
+    bounds = series.bounds
+    unit = _e(pretty_unit(series.unit))
     names = list(result.inputs)
     for b in bounds:
         names += [k for k in (*b.argmin, *b.argmax) if k not in names]
-    checks: list[str] = []
-    for b in bounds:
-        checks += [k for k in b.cross_checks if k not in checks]
+    checks = series.check_keys
     units = f"<br><span class='muted'>{_e(_input_units(result, names))}</span>" if names else ""
     head = (
         "<tr><th>α</th>"
@@ -404,9 +395,7 @@ def _bound_table(
             notes += note(b)
         cells.append(f"<td class='flag'>{_e('; '.join(notes)) or '–'}</td>")
         body.append(f"<tr>{''.join(cells)}</tr>")
-    if what is None:
-        what = "RMS" if rms else "extremes over the history"
-    caption = capitalized(f"{output_label(oname)}: {what}")
+    caption = capitalized(f"{output_label(series.output)}: {series.what}")
     return (
         f"<div class='table-wrap'><table class='bounds'><caption>{_e(caption)}</caption>"
         f"<thead>{head}</thead><tbody>{''.join(body)}</tbody></table></div>"
@@ -456,10 +445,10 @@ def _bounds_section(ctx: ReportContext) -> str:
     result = ctx.result
     parts = []
     for oname, out in result.outputs.items():
-        if out.history:
-            parts.append(_bound_table(result, oname, out, rms=False))
-        if out.rms:
-            parts.append(_bound_table(result, oname, out, rms=True))
+        for statistic in HISTORY_STATISTICS:
+            series = bound_series(result, oname, statistic)
+            if series.bounds:
+                parts.append(_bound_table(result, series))
         if out.envelope:
             parts.append(_envelope_table(oname, out))
     if not parts:
@@ -616,19 +605,11 @@ def _spectral_section(ctx: ReportContext) -> str:
     result = ctx.result
     parts = []
     for oname, out in result.outputs.items():
-        by_stat: dict[str, list[Bound]] = {}
-        for sb in out.spectral:
-            by_stat.setdefault(sb.statistic, []).append(sb)
-        for stat, rows in by_stat.items():
+        for stat in dict.fromkeys(sb.statistic for sb in out.spectral):
             parts.append(
                 _bound_table(
                     result,
-                    oname,
-                    out,
-                    rms=False,
-                    rows=rows,
-                    value_unit=catalog.statistic_unit(stat, oname, "spectral"),
-                    what=catalog.statistic(stat, "spectral").label,
+                    bound_series(result, oname, stat, "spectral"),
                     note=_comfort_note if stat == "weighted_rms" else None,
                 )
             )

@@ -9,7 +9,8 @@ from typing import Any
 
 import plotly.graph_objects as go
 
-from app.contract.results import AnalysisResult, Bound, OutputResult
+from app.contract.results import AnalysisResult, Bound
+from app.rendering.figures.series import BoundSeries, bound_series
 from app.rendering.figures.style import (
     _CHECK_STYLE,
     COLORS,
@@ -25,21 +26,12 @@ from app.rendering.figures.style import (
     _rgba,
     _short,
     _side,
-    _sorted,
     alpha_color,
     capitalized,
     input_label,
     output_label,
     pretty_unit,
 )
-
-
-def _bounds_of(out: OutputResult, statistic: str) -> list[Bound]:
-    """The output's bounds of a history statistic, by α."""
-    if statistic == "weighted_rms":
-        return _sorted(out.weighted_rms)
-    return _sorted(out.rms if statistic == "rms" else out.history)
-
 
 _FLAG_MARKERS: dict[str, dict[str, Any]] = {
     "miss": {
@@ -76,29 +68,15 @@ def _marks(
     return go.Scatter(x=xs, y=ys, mode="markers", hovertext=texts, hoverinfo="text", **style)
 
 
-def _fig_bounds(
-    result: AnalysisResult,
-    output: str,
-    statistic: str,
-    *,
-    bounds: Sequence[Bound] | None = None,
-    value_unit: str | None = None,
-    xlabel: str | None = None,
-    what: str | None = None,
-) -> go.Figure:
-    """The α-cut membership figure of one bounded statistic. By default a history statistic of
-    ``output`` (``bounds``, unit, axis label and title wording from it); the spectral figures pass
-    their own ``bounds`` (in ``value_unit``), ``xlabel`` and ``what``."""
-    out = result.outputs[output]
-    out_unit = out.unit if value_unit is None else value_unit
+def _fig_bounds(result: AnalysisResult, series: BoundSeries) -> go.Figure:
+    """The α-cut membership figure of one bounded statistic (history or spectral): α against
+    the bounds, with the cross-check hulls and the flags."""
+    out_unit = series.unit
     unit = pretty_unit(out_unit)
-    bounds = _sorted(bounds) if bounds is not None else _bounds_of(out, statistic)
+    bounds = series.bounds
     alphas = [b.alpha for b in bounds]
     lows = [b.lower for b in bounds]
     ups = [b.upper for b in bounds]
-    label = output_label(output)
-    if xlabel is None:
-        xlabel = f"RMS of {label}" if statistic == "rms" else label
     fig = go.Figure()
     fig.add_trace(  # the fuzzy number's shape, for the eye
         go.Scatter(
@@ -134,9 +112,7 @@ def _fig_bounds(
             )
         )
     # cross-check hulls: the paper's red and cyan marks
-    keys: list[str] = []
-    for b in bounds:
-        keys += [k for k in b.cross_checks if k not in keys]
+    keys = series.check_keys
     ordered = [k for k in _CHECK_STYLE if k in keys] + sorted(
         k for k in keys if k not in _CHECK_STYLE
     )
@@ -207,13 +183,11 @@ def _fig_bounds(
                 name=_FLAG_NAMES[flag],
             )
         )
-    fig.update_xaxes(title_text=_axis(xlabel, out_unit))
+    fig.update_xaxes(title_text=_axis(series.label, out_unit))
     fig.update_yaxes(title_text="α [-]", range=[-0.05, 1.08])
-    if what is None:
-        what = "RMS over time" if statistic == "rms" else "extreme values over the time history"
     return _finish(
         fig,
-        f"{capitalized(label)}: fuzzy {what} [{unit}]",
+        f"{capitalized(output_label(series.output))}: fuzzy {series.what} [{unit}]",
         f"α-cut intervals by {result.method}; red/cyan marks: Monte Carlo/vertex cross-checks "
         "(inside = they miss the bound)",
         per_row=330,
@@ -235,16 +209,14 @@ def is_degenerate(result: AnalysisResult, bound: Bound, names: Sequence[str] | N
 
 
 def _bound_inputs(result: AnalysisResult, output: str, statistic: str) -> go.Figure:
-    out = result.outputs[output]
-    bounds = _bounds_of(out, statistic)
+    series = bound_series(result, output, statistic)
+    bounds = series.bounds
     names = [n for n in result.inputs if any(n in b.argmin or n in b.argmax for b in bounds)]
     names = names or list(result.inputs)
     fig = _new(len(names), [f"{input_label(n)} ({n})" for n in names])
     alphas = sorted({a for n in names for a in result.inputs[n].alphas})
     degenerate = [b.alpha for b in bounds if is_degenerate(result, b, names)]
-    label = output_label(output)
-    if statistic == "rms":
-        label = f"RMS of {label}"
+    label = series.label
     for r, name in enumerate(names, start=1):
         inp = result.inputs[name]
         unit = pretty_unit(inp.unit)
@@ -275,7 +247,7 @@ def _bound_inputs(result: AnalysisResult, output: str, statistic: str) -> go.Fig
                 texts.append(
                     f"<b>{_short(name)} = {_fmt(point[name], inp.unit)}</b><br>"
                     f"at the {side} bound of {label} at α = {_a(b.alpha)}: "
-                    f"{_fmt(v, out.unit)}{tag}"
+                    f"{_fmt(v, series.unit)}{tag}"
                 )
             fig.add_trace(
                 _marks(
@@ -313,7 +285,11 @@ def _of_statistic(
     return build
 
 
-fig_output = _of_statistic(_fig_bounds, "extremes")
-fig_rms = _of_statistic(_fig_bounds, "rms")
+def _fig_history_bounds(result: AnalysisResult, output: str, statistic: str) -> go.Figure:
+    return _fig_bounds(result, bound_series(result, output, statistic))
+
+
+fig_output = _of_statistic(_fig_history_bounds, "extremes")
+fig_rms = _of_statistic(_fig_history_bounds, "rms")
 fig_bound_inputs = _of_statistic(_bound_inputs, "extremes")
 fig_bound_inputs_rms = _of_statistic(_bound_inputs, "rms")

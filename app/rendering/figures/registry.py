@@ -109,15 +109,10 @@ def _output_has_spectral(statistic: str) -> Applies:
 
 def _fig_weighted_rms(result: AnalysisResult, output: str | None) -> go.Figure:
     from app.rendering.figures.bounds import _fig_bounds
+    from app.rendering.figures.series import bound_series
 
     assert output is not None
-    return _fig_bounds(
-        result,
-        output,
-        "weighted_rms",
-        xlabel="ISO 2631-1 weighted RMS of the acceleration",
-        what="ISO 2631-1 Wk-weighted RMS over time",
-    )
+    return _fig_bounds(result, bound_series(result, output, "weighted_rms"))
 
 
 def _two_objective_design(r: AnalysisResult, _: str | None) -> bool:

@@ -9,10 +9,10 @@ from collections.abc import Callable
 
 import plotly.graph_objects as go
 
-from app.contract import catalog
-from app.contract.results import AnalysisResult, SpectralBound, SpectralEnvelope
+from app.contract.results import AnalysisResult, SpectralEnvelope
 from app.engine.iso2631 import COMFORT_SCALE
 from app.rendering.figures.bounds import _fig_bounds
+from app.rendering.figures.series import bound_series
 from app.rendering.figures.style import (
     COLORS,
     _a,
@@ -31,7 +31,6 @@ __all__ = [
     "fig_frf",
     "fig_psd",
     "fig_spectral_statistic",
-    "spectral_bounds",
     "spectral_statistic_builder",
 ]
 
@@ -39,28 +38,12 @@ COMFORT_COLORS: tuple[str, ...] = ("#1a9850", "#91cf60", "#d9ef8b", "#fee08b", "
 """Band colours of the ISO 2631-1 Annex C classes, from "not uncomfortable" to "extremely"."""
 
 
-def spectral_bounds(result: AnalysisResult, output: str, statistic: str) -> list[SpectralBound]:
-    """The output's bounds of one spectral statistic, by α."""
-    rows = [b for b in result.outputs[output].spectral if b.statistic == statistic]
-    return sorted(rows, key=lambda b: b.alpha)
-
-
 def fig_spectral_statistic(result: AnalysisResult, output: str, statistic: str) -> go.Figure:
     """The fuzzy spectral statistic as α against its α-cut bounds (with the cross-check hulls,
     like the history bound figures); ``weighted_rms`` carries the comfort scale's bands."""
-    bounds = spectral_bounds(result, output, statistic)
-    entry = catalog.statistic(statistic, "spectral")
-    unit = catalog.statistic_unit(statistic, output, "spectral")
-    label = f"{entry.label} of {output_label(output)}"
-    fig = _fig_bounds(
-        result,
-        output,
-        statistic,
-        bounds=bounds,
-        value_unit=unit,
-        xlabel=label,
-        what=entry.label,
-    )
+    series = bound_series(result, output, statistic, "spectral")
+    fig = _fig_bounds(result, series)
+    bounds = series.bounds
     if statistic == "weighted_rms" and bounds:
         _add_comfort_scale(fig, min(b.lower for b in bounds), max(b.upper for b in bounds))
     return fig
