@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
+import app.engine.simulate as simulate_module
 from app.engine.quarter_car import (
     OUTPUT_UNITS,
     OUTPUTS,
@@ -20,6 +21,7 @@ from app.engine.quarter_car import (
 )
 from app.engine.simulate import (
     LANES,
+    SINGLE_MAX,
     SimulationResult,
     merge_envelopes,
     merge_results,
@@ -329,6 +331,39 @@ def test_threads_bitwise_identical() -> None:
         _assert_same(ref, simulate(params, road, 1e-3, envelope=True, threads=threads, **kw))
     _assert_same(ref, simulate(params, road, 1e-3, envelope=True, **kw))
     assert numba.get_num_threads() == before  # the caller's setting is restored
+
+
+def test_small_batches_bitwise_as_by_the_lane_kernel(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A batch of at most SINGLE_MAX variants runs one variant at a time (``_kernel_single``):
+    its reductions, histories and envelopes (values and lowest indices, a repeated variant
+    included) are bitwise those of the lane kernel on the same batch and of the same variants
+    inside a wide batch."""
+    params, road, kw = _envelope_case()
+    wide = simulate(params, road, 1e-3, envelope=True, histories=True, **kw)
+    assert wide.histories is not None
+    rng = np.random.default_rng(11)
+    for m in (1, 2, 5, SINGLE_MAX):
+        sel = np.sort(rng.choice(len(params), m, replace=False))
+        if m > 1:
+            sel[-1] = sel[0]  # a repeated variant: the envelopes keep its lower index
+        sub = (params[sel], road, 1e-3)
+        sub_kw = {k: v[sel] for k, v in kw.items()}
+        single = simulate(*sub, envelope=True, histories=True, **sub_kw)
+        with monkeypatch.context() as mp:
+            mp.setattr(simulate_module, "SINGLE_MAX", 0)
+            lanes = simulate(*sub, envelope=True, histories=True, **sub_kw)
+        _assert_same(lanes, single)
+        assert single.histories is not None and single.envelope_argmax is not None
+        assert single.envelope_max is not None and single.envelope_argmin is not None
+        for name in OUTPUTS:
+            np.testing.assert_array_equal(single.maximum[name], wide.maximum[name][sel])
+            np.testing.assert_array_equal(single.rms[name], wide.rms[name][sel])
+            np.testing.assert_array_equal(single.argmin_time[name], wide.argmin_time[name][sel])
+            h = wide.histories[name][sel]
+            np.testing.assert_array_equal(single.histories[name], h)
+            np.testing.assert_array_equal(single.envelope_max[name], h.max(axis=0))
+            np.testing.assert_array_equal(single.envelope_argmax[name], h.argmax(axis=0))
+            np.testing.assert_array_equal(single.envelope_argmin[name], h.argmin(axis=0))
 
 
 def test_chunk_merge_equals_one_call() -> None:

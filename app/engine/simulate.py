@@ -53,6 +53,8 @@ __all__ = [
 
 #: Number of variants advanced together by the kernel (vector lanes per chunk).
 LANES: Final[int] = 32
+#: Batches of at most this many variants run one variant at a time (:func:`_kernel_single`).
+SINGLE_MAX: Final[int] = 12
 _N_OUT: Final[int] = 4
 #: Packed per-variant coefficients: ad (16, row-major), g_now (4), g_next (4),
 #: -k1/m1, -c1/m1, k2.
@@ -177,11 +179,70 @@ def _foh_row(
     un: float,
 ) -> float:  # pragma: no cover - compiled
     """State ``i`` of lane ``j`` after the exact FOH step, from the packed ``ad`` row ``i`` and
-    ``g_now``/``g_next`` (:func:`pack_coefficients`); the state-dependent chain is kept short
-    (3 dependent flops)."""
-    return (
-        cf[4 * i, j] * x0 + (cf[4 * i + 1, j] * x1 + (cf[16 + i, j] * u + cf[20 + i, j] * un))
-    ) + (cf[4 * i + 2, j] * x2 + cf[4 * i + 3, j] * x3)
+    ``g_now``/``g_next`` (:func:`pack_coefficients`), by :func:`_foh`."""
+    return _foh(
+        cf[4 * i, j],
+        cf[4 * i + 1, j],
+        cf[4 * i + 2, j],
+        cf[4 * i + 3, j],
+        cf[16 + i, j],
+        cf[20 + i, j],
+        x0,
+        x1,
+        x2,
+        x3,
+        u,
+        un,
+    )
+
+
+@njit(inline="always")
+def _foh(
+    a0: float,
+    a1: float,
+    a2: float,
+    a3: float,
+    g: float,
+    gn: float,
+    x0: float,
+    x1: float,
+    x2: float,
+    x3: float,
+    u: float,
+    un: float,
+) -> float:  # pragma: no cover - compiled
+    """One state after the exact FOH step: the ``ad`` row ``a0..a3`` times the state plus
+    ``g_now·u + g_next·un``, in the one order both kernels use (the state-dependent chain is
+    kept short: 3 dependent flops)."""
+    return (a0 * x0 + (a1 * x1 + (g * u + gn * un))) + (a2 * x2 + a3 * x3)
+
+
+@njit(inline="always")
+def _outputs(
+    c_ws: float, c_dv: float, k2: float, x0: float, x1: float, x2: float, x3: float, u: float
+) -> tuple[float, float, float, float]:  # pragma: no cover - compiled
+    """The four outputs at one sample, in the order of :data:`OUTPUTS` (acceleration, tire
+    force, working space, road holding), from the state, the road height ``u`` and the packed
+    ``-k1/m1``, ``-c1/m1``, ``k2``; the one formula both kernels use."""
+    ws = x0 - x1
+    rh = x1 - u
+    tf = -k2 * rh
+    acc = c_ws * ws + c_dv * (x2 - x3)
+    return acc, tf, ws, rh
+
+
+@njit(inline="always")
+def _fold(
+    mx: float, imx: int, mn: float, imn: int, ss: float, v: float, k: int
+) -> tuple[float, int, float, int, float]:  # pragma: no cover - compiled
+    """:func:`_reduce` on scalars: value ``v`` at sample ``k`` folded into the maximum ``mx``
+    (first index ``imx``), the minimum ``mn`` (``imn``) and the sum of squares ``ss``."""
+    imx = k if v > mx else imx
+    mx = max(mx, v)
+    imn = k if v < mn else imn
+    mn = min(mn, v)
+    ss += v * v
+    return mx, imx, mn, imn, ss
 
 
 @njit(cache=True, nogil=True, parallel=True, fastmath=set(_FASTMATH))
@@ -201,7 +262,7 @@ def _kernel(
 
     batch: coef (B, 27), row (B,), scale (B,), road (R, N); outputs red_f (B, 12) =
     [max x4, min x4, sum of squares x4], red_i (B, 8) = [argmax x4, argmin x4],
-    env_f/env_i (n_parts, N, 8) per-part envelopes [max x4, min x4] (reduced into part 0
+    env_f/env_i (n_parts, 8, N) per-part envelopes [max x4, min x4] (reduced into part 0
     at the end when ``do_env``), hist (n_hist, B, N) when ``do_hist``.
     """
     W = LANES
@@ -210,12 +271,12 @@ def _kernel(
     for p in prange(n_parts):
         c_lo, c_hi = _part_chunks(p, n_parts, B)
         if do_env:
-            for k in range(N):
-                for q in range(4):
-                    env_f[p, k, q] = -np.inf
-                    env_f[p, k, 4 + q] = np.inf
-                    env_i[p, k, q] = -1
-                    env_i[p, k, 4 + q] = -1
+            for q in range(4):
+                for k in range(N):
+                    env_f[p, q, k] = -np.inf
+                    env_f[p, 4 + q, k] = np.inf
+                    env_i[p, q, k] = -1
+                    env_i[p, 4 + q, k] = -1
         need_y = do_env or do_hist
         lanes = _lane_buffers(_N_COEF)
         cf, rw, sc, U, UN = lanes
@@ -245,10 +306,7 @@ def _kernel(
                     u = U[j]
                     un = UN[j]
                     # outputs at t_k
-                    ws = x0 - x1
-                    rh = x1 - u
-                    tf = -cf[26, j] * rh
-                    acc = cf[24, j] * ws + cf[25, j] * (x2 - x3)
+                    acc, tf, ws, rh = _outputs(cf[24, j], cf[25, j], cf[26, j], x0, x1, x2, x3, u)
                     # fused reductions (in the order of OUTPUTS)
                     _reduce(R, I, 0, j, acc, k32)
                     _reduce(R, I, 1, j, tf, k32)
@@ -290,17 +348,17 @@ def _kernel(
                                 h //= 2
                             vmax = TX[0]
                             vmin = TN[0]
-                            if vmax > env_f[p, k, o]:
+                            if vmax > env_f[p, o, k]:
                                 for j in range(nv):
                                     if Y[o, j] == vmax:
-                                        env_f[p, k, o] = Y[o, j]
-                                        env_i[p, k, o] = b0 + j
+                                        env_f[p, o, k] = Y[o, j]
+                                        env_i[p, o, k] = b0 + j
                                         break
-                            if vmin < env_f[p, k, 4 + o]:
+                            if vmin < env_f[p, 4 + o, k]:
                                 for j in range(nv):
                                     if Y[o, j] == vmin:
-                                        env_f[p, k, 4 + o] = Y[o, j]
-                                        env_i[p, k, 4 + o] = b0 + j
+                                        env_f[p, 4 + o, k] = Y[o, j]
+                                        env_i[p, 4 + o, k] = b0 + j
                                         break
             for j in range(nv):
                 b = b0 + j
@@ -311,14 +369,120 @@ def _kernel(
     if do_env:
         # Parts hold increasing batch ranges: strict comparisons keep the first index.
         for p in range(1, n_parts):
+            for q in range(4):
+                for k in range(N):
+                    if env_f[p, q, k] > env_f[0, q, k]:
+                        env_f[0, q, k] = env_f[p, q, k]
+                        env_i[0, q, k] = env_i[p, q, k]
+                    if env_f[p, 4 + q, k] < env_f[0, 4 + q, k]:
+                        env_f[0, 4 + q, k] = env_f[p, 4 + q, k]
+                        env_i[0, 4 + q, k] = env_i[p, 4 + q, k]
+
+
+@njit(inline="always")
+def _env_fold(
+    env_f: NDArray[np.float64],
+    env_i: NDArray[np.int64],
+    k: int,
+    q: int,
+    y: float,
+    b: int,
+) -> None:  # pragma: no cover - compiled
+    """Variant ``b``'s output ``q`` at sample ``k`` into the envelopes (part 0): a strictly
+    greater (smaller) value replaces the maximum (minimum) and its index, so the lowest index
+    attaining each extreme is kept (branch-free selects)."""
+    e = env_f[0, q, k]
+    env_i[0, q, k] = b if y > e else env_i[0, q, k]
+    env_f[0, q, k] = y if y > e else e
+    e = env_f[0, 4 + q, k]
+    env_i[0, 4 + q, k] = b if y < e else env_i[0, 4 + q, k]
+    env_f[0, 4 + q, k] = y if y < e else e
+
+
+@njit(inline="always")
+def _hist_store(
+    hist: NDArray[np.float64], hist_slot: NDArray[np.intp], q: int, b: int, k: int, y: float
+) -> None:  # pragma: no cover - compiled
+    """Output ``q`` of variant ``b`` at sample ``k`` into its history slot, if it has one."""
+    h = hist_slot[q]
+    if h >= 0:
+        hist[h, b, k] = y
+
+
+@njit(cache=True, nogil=True, fastmath=set(_FASTMATH))
+def _kernel_single(
+    batch: _Batch,
+    do_env: bool,
+    do_hist: bool,
+    hist_slot: NDArray[np.intp],
+    red_f: NDArray[np.float64],
+    red_i: NDArray[np.int64],
+    env_f: NDArray[np.float64],
+    env_i: NDArray[np.int64],
+    hist: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    """:func:`_kernel` for a small batch, in the calling thread: one variant at a time with its
+    state in registers (a lane chunk costs as much for one variant as for :data:`LANES`).
+
+    The same arguments and results as :func:`_kernel` with one part (``env_f``/``env_i``
+    ``(1, 8, N)``), bitwise: every flop is the same (:func:`_outputs`, :func:`_foh`, the
+    reductions of :func:`_reduce` by :func:`_fold`) in the same order, and the envelopes keep the
+    lowest batch index attaining each extreme, as the lane kernel does for finite outputs.
+    """
+    coef, row, scale, road = batch
+    B, N = _batch_dims(batch)
+    if do_env:
+        for q in range(4):
             for k in range(N):
-                for q in range(4):
-                    if env_f[p, k, q] > env_f[0, k, q]:
-                        env_f[0, k, q] = env_f[p, k, q]
-                        env_i[0, k, q] = env_i[p, k, q]
-                    if env_f[p, k, 4 + q] < env_f[0, k, 4 + q]:
-                        env_f[0, k, 4 + q] = env_f[p, k, 4 + q]
-                        env_i[0, k, 4 + q] = env_i[p, k, 4 + q]
+                env_f[0, q, k] = -np.inf
+                env_f[0, 4 + q, k] = np.inf
+                env_i[0, q, k] = -1
+                env_i[0, 4 + q, k] = -1
+    for b in range(B):
+        cf = coef[b]
+        r = row[b]
+        s = scale[b]
+        u = s * road[r, 0]
+        x0 = u
+        x1 = u
+        x2 = 0.0
+        x3 = 0.0
+        mx0 = mx1 = mx2 = mx3 = -np.inf
+        mn0 = mn1 = mn2 = mn3 = np.inf
+        ss0 = ss1 = ss2 = ss3 = 0.0
+        ix0 = ix1 = ix2 = ix3 = 0
+        in0 = in1 = in2 = in3 = 0
+        for k in range(N):
+            un = s * road[r, min(k + 1, N - 1)]
+            acc, tf, ws, rh = _outputs(cf[24], cf[25], cf[26], x0, x1, x2, x3, u)
+            mx0, ix0, mn0, in0, ss0 = _fold(mx0, ix0, mn0, in0, ss0, acc, k)
+            mx1, ix1, mn1, in1, ss1 = _fold(mx1, ix1, mn1, in1, ss1, tf, k)
+            mx2, ix2, mn2, in2, ss2 = _fold(mx2, ix2, mn2, in2, ss2, ws, k)
+            mx3, ix3, mn3, in3, ss3 = _fold(mx3, ix3, mn3, in3, ss3, rh, k)
+            if do_env:
+                _env_fold(env_f, env_i, k, 0, acc, b)
+                _env_fold(env_f, env_i, k, 1, tf, b)
+                _env_fold(env_f, env_i, k, 2, ws, b)
+                _env_fold(env_f, env_i, k, 3, rh, b)
+            if do_hist:
+                _hist_store(hist, hist_slot, 0, b, k, acc)
+                _hist_store(hist, hist_slot, 1, b, k, tf)
+                _hist_store(hist, hist_slot, 2, b, k, ws)
+                _hist_store(hist, hist_slot, 3, b, k, rh)
+            y0 = _foh(cf[0], cf[1], cf[2], cf[3], cf[16], cf[20], x0, x1, x2, x3, u, un)
+            y1 = _foh(cf[4], cf[5], cf[6], cf[7], cf[17], cf[21], x0, x1, x2, x3, u, un)
+            y2 = _foh(cf[8], cf[9], cf[10], cf[11], cf[18], cf[22], x0, x1, x2, x3, u, un)
+            y3 = _foh(cf[12], cf[13], cf[14], cf[15], cf[19], cf[23], x0, x1, x2, x3, u, un)
+            x0 = y0
+            x1 = y1
+            x2 = y2
+            x3 = y3
+            u = un
+        red_f[b, 0], red_f[b, 1], red_f[b, 2], red_f[b, 3] = mx0, mx1, mx2, mx3
+        red_f[b, 4], red_f[b, 5], red_f[b, 6], red_f[b, 7] = mn0, mn1, mn2, mn3
+        red_f[b, 8], red_f[b, 9], red_f[b, 10], red_f[b, 11] = ss0, ss1, ss2, ss3
+        red_i[b, 0], red_i[b, 1], red_i[b, 2], red_i[b, 3] = ix0, ix1, ix2, ix3
+        red_i[b, 4], red_i[b, 5], red_i[b, 6], red_i[b, 7] = in0, in1, in2, in3
 
 
 @njit(cache=True, nogil=True, parallel=True, fastmath=set(_FASTMATH))
@@ -796,7 +960,8 @@ def simulate(
     scale = _check_scale(road_scale, B)
     n_threads = _check_threads(threads)
     n_chunks = (B + LANES - 1) // LANES
-    n_parts = max(1, min(n_threads, n_chunks))
+    single = B <= SINGLE_MAX
+    n_parts = 1 if single else max(1, min(n_threads, n_chunks))
 
     coef = pack_coefficients(params, dt)
     hist_slot = np.full(_N_OUT, -1, dtype=np.intp)
@@ -809,29 +974,43 @@ def simulate(
     red_f = np.empty((B, 12))
     red_i = np.empty((B, 8), dtype=np.int64)
     n_env = N if envelope else 0
-    env_f = np.empty((n_parts, n_env, 8))
-    env_i = np.empty((n_parts, n_env, 8), dtype=np.int64)
+    env_f = np.empty((n_parts, 8, n_env))
+    env_i = np.empty((n_parts, 8, n_env), dtype=np.int64)
 
     previous = numba.get_num_threads()
     if n_threads != previous:
         numba.set_num_threads(n_threads)
     try:
-        _kernel(
-            (coef, row, scale, road_arr),
-            n_parts,
-            bool(envelope),
-            bool(histories),
-            hist_slot,
-            red_f,
-            red_i,
-            env_f,
-            env_i,
-            hist,
-        )
+        if single:
+            _kernel_single(
+                (coef, row, scale, road_arr),
+                bool(envelope),
+                bool(histories),
+                hist_slot,
+                red_f,
+                red_i,
+                env_f,
+                env_i,
+                hist,
+            )
+        else:
+            _kernel(
+                (coef, row, scale, road_arr),
+                n_parts,
+                bool(envelope),
+                bool(histories),
+                hist_slot,
+                red_f,
+                red_i,
+                env_f,
+                env_i,
+                hist,
+            )
         if weighted_rms:
             wsum = np.empty(B)
             wcoef, wshared = pack_weighted_coefficients(params, dt)
-            _wk_kernel((wcoef, row, scale, road_arr), wshared, n_parts, wsum)
+            wk_parts = max(1, min(n_threads, n_chunks))
+            _wk_kernel((wcoef, row, scale, road_arr), wshared, wk_parts, wsum)
     finally:
         if n_threads != previous:
             numba.set_num_threads(previous)
@@ -845,6 +1024,10 @@ def simulate(
     env_min: dict[str, NDArray[np.float64]] = {}
     env_amax: dict[str, NDArray[np.intp]] = {}
     env_amin: dict[str, NDArray[np.intp]] = {}
+    if envelope:
+        # part 0 holds the envelopes as contiguous rows: returned as views, not copied
+        ef = env_f[0]
+        ei = env_i[0].astype(np.intp, copy=False)
     for name in names:
         o = OUTPUTS.index(name)
         maximum[name] = red_f[:, o].copy()
@@ -853,10 +1036,10 @@ def simulate(
         argmax_time[name] = red_i[:, o].astype(np.intp)
         argmin_time[name] = red_i[:, 4 + o].astype(np.intp)
         if envelope:
-            env_max[name] = env_f[0, :, o].copy()
-            env_min[name] = env_f[0, :, 4 + o].copy()
-            env_amax[name] = env_i[0, :, o].astype(np.intp)
-            env_amin[name] = env_i[0, :, 4 + o].astype(np.intp)
+            env_max[name] = ef[o]
+            env_min[name] = ef[4 + o]
+            env_amax[name] = ei[o]
+            env_amin[name] = ei[4 + o]
     return SimulationResult(
         outputs=names,
         n_variants=B,
