@@ -9,14 +9,18 @@ same run.
 
 Run: ``python benchmarks/bench_paper_case.py [--workers 2] [--lsim 5]``. The last line is
 ``paper_case_wall_s=<float> evaluations=<int> ratio_vs_lsim=<float> cli_wall_s=<float>
-ratio_vs_plain_kernel=<float>``; ``cli_wall_s`` is the wall time of the whole ``fuzzyride run
-preset:paper --out DIR`` command (start-up, analysis, result.json and report.html), timed in the
-same run. The machine is shared and its speed moves by 2x within an hour, so the last key is the
-load-independent figure: ``cli_wall_s`` over the time a plain single-loop numba kernel of the same
-recurrence (one variant at a time, the four outputs' max and min, no envelope) takes for the same
-number of evaluations on one core, timed just before and after the CLI (the mean of the two). On
-an idle 2-core machine at 27,000 simulations/s per core, ``cli_wall_s <= 4`` is
-``ratio_vs_plain_kernel <= ~2.1``.
+ratio_vs_plain_kernel=<float> cli_speed_wall_s=<float> ratio_speed_vs_crisp=<float>``;
+``cli_wall_s`` is the wall time of the whole ``fuzzyride run preset:paper --out DIR`` command
+(start-up, analysis, result.json and report.html), timed in the same run. The machine is shared
+and its speed moves by 2x within an hour, so ``ratio_vs_plain_kernel`` is the load-independent
+figure: ``cli_wall_s`` over the time a plain single-loop numba kernel of the same recurrence (one
+variant at a time, the four outputs' max and min, no envelope) takes for the same number of
+evaluations on one core, timed just before and after the CLIs (the mean of the two). On an idle
+2-core machine at 27,000 simulations/s per core, ``cli_wall_s <= 4`` is ``ratio_vs_plain_kernel
+<= ~2.1``. ``cli_speed_wall_s`` is the same command for ``preset:paper-speed`` (the speed
+triangular (15, 20, 25) m/s at the paper's budget; issue 11 §3: at most 10 s), run right after
+the crisp one, and ``ratio_speed_vs_crisp`` the one over the other (an uncertain speed should cost
+at most 2x the crisp case).
 """
 
 from __future__ import annotations
@@ -144,6 +148,8 @@ def main() -> None:
     warm["road"]["duration"] = 0.5
     warm["optimizer"].update(points=4, max_iterations=2)
     run_analysis(parse_spec(warm))
+    warm["road"]["velocity"] = {"type": "triangular", "lower": 15.0, "peak": 20.0, "upper": 25.0}
+    run_analysis(parse_spec(warm))  # and the road table's kernels
     start = time.perf_counter()
     result = run_analysis(spec, workers=args.workers)
     wall = time.perf_counter() - start
@@ -158,10 +164,12 @@ def main() -> None:
     print(f"acceleration alpha=0    [{acc.lower:.4f}, {acc.upper:.4f}] m/s^2")
     plain_before = plain_kernel_seconds_per_simulation()
     cli = cli_wall_seconds(args.workers)
+    cli_speed = cli_wall_seconds(args.workers, preset="paper-speed")
     plain_after = plain_kernel_seconds_per_simulation()
     plain = 0.5 * (plain_before + plain_after) * result.evaluations
     load = os.getloadavg()[0]
     print(f"fuzzyride run (CLI)     {cli:.2f} s end to end")
+    print(f"  preset:paper-speed    {cli_speed:.2f} s end to end ({cli_speed / cli:.2f}x)")
     print(
         f"plain kernel            {plain:.2f} s for the same evaluations on one core "
         f"({1.0 / (plain / result.evaluations):.0f} sims/s; before/after "
@@ -171,12 +179,13 @@ def main() -> None:
     print(
         f"paper_case_wall_s={wall:.3f} evaluations={result.evaluations} "
         f"ratio_vs_lsim={lsim_total / wall:.1f} cli_wall_s={cli:.3f} "
-        f"ratio_vs_plain_kernel={cli / plain:.3f}"
+        f"ratio_vs_plain_kernel={cli / plain:.3f} cli_speed_wall_s={cli_speed:.3f} "
+        f"ratio_speed_vs_crisp={cli_speed / cli:.3f}"
     )
 
 
-def cli_wall_seconds(workers: int, parallelism: str = "threads") -> float:
-    """Wall time of ``fuzzyride run preset:paper --out DIR --quiet`` in a fresh process."""
+def cli_wall_seconds(workers: int, parallelism: str = "threads", preset: str = "paper") -> float:
+    """Wall time of ``fuzzyride run preset:PRESET --out DIR --quiet`` in a fresh process."""
     exe = Path(sys.executable).with_name("fuzzyride")
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "app.cli"]
     with tempfile.TemporaryDirectory() as out:
@@ -185,7 +194,7 @@ def cli_wall_seconds(workers: int, parallelism: str = "threads") -> float:
             [
                 *cmd,
                 "run",
-                "preset:paper",
+                f"preset:{preset}",
                 "--out",
                 out,
                 "--quiet",
