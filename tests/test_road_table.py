@@ -147,6 +147,12 @@ def test_rows_do_not_depend_on_the_batch_nor_the_threads() -> None:
         table.rows([2.0], [26.0])
     with pytest.raises(ValueError, match="out must be"):
         table.rows(ws, vs, out=np.empty((2, table.n_steps)))
+    # a crisp w (one node of weight 1: the cells' coefficients read in place), in the calling
+    # thread and on two
+    crisp = Iso8608Table(plan_iso8608_table((2.0, 2.0), (15.0, 25.0), BAND, 300, DT, 1.0), 2)
+    serial = crisp.rows(np.full(80, 2.0), many_v, threads=1)
+    np.testing.assert_array_equal(crisp.rows(np.full(80, 2.0), many_v, threads=2), serial)
+    np.testing.assert_array_equal(crisp.rows([2.0], many_v[5:6], threads=1)[0], serial[5])
 
 
 def test_shared_table_is_built_once_per_plan_and_seed() -> None:

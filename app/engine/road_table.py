@@ -277,28 +277,35 @@ def _cell_row(
     """``out[k] = P(k·step)``, ``P`` the piecewise polynomial ``Σ_j weights[j]·P_j`` of the cells
     ``coef (cells, p, d + 1)``, monomials in ``s = 2·(u − c) − 1`` with ``u = k·a``,
     ``a = step/Δx``. Cell ``c`` takes the samples ``k < ceil((c + 1)/a)`` after those of the cells
-    before it (so ``s`` is in ``[−1, 1]`` up to rounding); its coefficients are formed once."""
+    before it (so ``s`` is in ``[−1, 1]`` up to rounding); its coefficients are formed once.
+    With one node of weight 1 (a crisp w) they are the cell's own, read in place (``1·c`` is
+    ``c`` exactly: the same values, without a copy per cell)."""
     N = out.shape[0]
     p = coef.shape[1]
     m1 = coef.shape[2]
     a = step * inv_dx
     comb = np.empty(m1)
+    direct = p == 1 and weights[0] == 1.0
     k0 = 0
     c = 0
     while k0 < N:
         k1 = min(N, math.ceil((c + 1) / a))
         if k1 > k0:
-            for m in range(m1):
-                comb[m] = weights[0] * coef[c, 0, m]
-            for j in range(1, p):
-                wj = weights[j]
+            if direct:
+                cc = coef[c, 0]
+            else:
                 for m in range(m1):
-                    comb[m] += wj * coef[c, j, m]
+                    comb[m] = weights[0] * coef[c, 0, m]
+                for j in range(1, p):
+                    wj = weights[j]
+                    for m in range(m1):
+                        comb[m] += wj * coef[c, j, m]
+                cc = comb
             for k in range(k0, k1):
                 s = 2.0 * (k * a - c) - 1.0
-                val = comb[m1 - 1]
+                val = cc[m1 - 1]
                 for m in range(m1 - 2, -1, -1):
-                    val = comb[m] + s * val
+                    val = cc[m] + s * val
                 out[k] = val
             k0 = k1
         c += 1
@@ -348,6 +355,21 @@ def _rows(
     """Every row of ``out``, spread over numba's current thread count (each row the same code;
     one thread runs them in the calling thread)."""
     for r in prange(out.shape[0]):
+        _row(coef, basis, weights, step, inv_dx, out, r)
+
+
+@njit(cache=True, nogil=True)
+def _rows_serial(
+    coef: NDArray[np.float64],
+    basis: NDArray[np.float64],
+    weights: NDArray[np.float64],
+    step: NDArray[np.float64],
+    inv_dx: float,
+    out: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    """:func:`_rows` in the calling thread, without the parallel loop's set-up (a search's
+    batch of a few rows): each row the same code."""
+    for r in range(out.shape[0]):
         _row(coef, basis, weights, step, inv_dx, out, r)
 
 
@@ -513,7 +535,8 @@ class Iso8608Table:
         if n_threads != previous:
             numba.set_num_threads(n_threads)
         try:
-            _rows(self._coef, self._basis, wts, step, inv_dx, out)
+            rows = _rows_serial if n_threads == 1 else _rows
+            rows(self._coef, self._basis, wts, step, inv_dx, out)
         finally:
             if n_threads != previous:
                 numba.set_num_threads(previous)
