@@ -1025,9 +1025,10 @@ def simulate(
     env_amax: dict[str, NDArray[np.intp]] = {}
     env_amin: dict[str, NDArray[np.intp]] = {}
     if envelope:
-        # part 0 holds the envelopes as contiguous rows: returned as views, not copied
-        ef = env_f[0]
-        ei = env_i[0].astype(np.intp, copy=False)
+        # part 0 holds the envelopes as contiguous rows: returned as views of it (copied once
+        # when other parts' scratch rows share the buffer, so that they are not kept alive)
+        ef = env_f[0] if n_parts == 1 else env_f[0].copy()
+        ei = env_i[0].astype(np.intp, copy=n_parts > 1)
     for name in names:
         o = OUTPUTS.index(name)
         maximum[name] = red_f[:, o].copy()
