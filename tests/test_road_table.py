@@ -223,13 +223,16 @@ _WAVINESS = {"type": "triangular", "lower": 1.8, "peak": 2.0, "upper": 2.2}
 
 
 def _shape_spec(shape: tuple[str, ...]) -> dict[str, Any]:
+    """The paper's case with an uncertain road shape, cut to a 1 s road and a small search: the
+    reference analysis synthesizes every row exactly (about 6 ms a row), the comparison does not
+    need more rows to fail when the table is off."""
     data = load_preset("paper")
-    data["road"]["duration"] = 2.0
+    data["road"]["duration"] = 1.0
     if "velocity" in shape:
         data["road"]["velocity"] = _SPEED
     if "w" in shape:
         data["road"]["w"] = _WAVINESS
-    data["optimizer"].update({"points": 8, "max_iterations": 20})
+    data["optimizer"].update({"points": 8, "max_iterations": 10})
     data["analysis"]["envelope_pool"] = 32
     data["monte_carlo"]["samples"] = 40
     return data

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import socket
 from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -49,8 +50,9 @@ def start_worker(tmp_path: Path) -> Iterator[Callable[..., WorkerProcess]]:
         return w.start()
 
     yield start
-    for w in started:
-        w.stop()
+    # all at once: each takes a second or two to shut down, and they do not depend on each other
+    with ThreadPoolExecutor(max_workers=max(len(started), 1)) as pool:
+        list(pool.map(WorkerProcess.stop, started))
 
 
 @pytest.fixture

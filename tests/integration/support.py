@@ -25,7 +25,7 @@ import redis
 
 from app.contract.presets import load_preset
 from app.settings import Settings
-from tests.factories import small_job_spec
+from tests.factories import quick_spec, small_job_spec
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -83,6 +83,15 @@ def wait_ok(
 def small_spec(name: str = "small") -> dict[str, Any]:
     """The quick preset with its budget cut further: about a second of work."""
     spec = small_job_spec()
+    spec["name"] = name
+    return spec
+
+
+def tiny_spec(name: str = "tiny") -> dict[str, Any]:
+    """The quick preset cut to well under a second of work (307 evaluations, no Monte Carlo):
+    the job that shows a worker still takes work after a time limit, which must clear a short
+    soft limit even on a loaded machine."""
+    spec = quick_spec(duration=0.5, points=4, max_iterations=3, envelope_pool=8, samples=0)
     spec["name"] = name
     return spec
 
@@ -179,6 +188,9 @@ def service_env(redis_url: str, **overrides: Any) -> dict[str, str]:
     env.update(ONE_THREAD)
     env["FUZZYRIDE_REDIS_URL"] = redis_url
     env["FUZZYRIDE_UNACKED_RESTORE_INTERVAL_S"] = "1"
+    # the fixtures stop every worker after its test: a task still held (e.g. one whose pool
+    # process was killed) must not hold the teardown for the default 10 s
+    env["FUZZYRIDE_WORKER_SOFT_SHUTDOWN_S"] = "2"
     env["PYTHONUNBUFFERED"] = "1"
     for k, v in overrides.items():
         env[f"FUZZYRIDE_{k.upper()}"] = str(v)

@@ -14,10 +14,15 @@ from .support import (
     long_spec,
     medium_spec,
     small_spec,
+    tiny_spec,
     wait_for,
 )
 
 pytestmark = pytest.mark.integration
+
+FAST_LEASE = {"lease_seconds": 5, "reaper_interval_s": 0.5}
+"""A lost job's lease expires and is reaped within about 5.5 s (the default: 20 s + 5 s). Still
+five renewals' worth (every third of it) above a slow numerical call holding the GIL."""
 
 
 def test_cancel_a_running_job_and_the_worker_takes_the_next(service: Service) -> None:
@@ -62,16 +67,20 @@ def test_a_queued_job_that_is_cancelled_never_starts(service: Service) -> None:
 
 
 def test_sigkill_the_worker_mid_job_finishes_on_a_restarted_worker(own_service: OwnService) -> None:
-    # Short limits so that the lost job comes back quickly: the visibility timeout (after which
-    # Redis hands an unacknowledged task to another worker) is still above the hard time limit.
+    # A short lease (and reaper interval) so that the lost job comes back in seconds: the job's
+    # lease, no longer renewed, expires and a reaper requeues it (test_node_loss checks the same
+    # with the deployment's default lease). The visibility timeout (after which Redis hands the
+    # unacknowledged message to another worker) is still above the hard time limit; that late
+    # redelivery finds the job requeued or finished and is skipped.
     limits = {
         "soft_time_limit_s": 10,
         "hard_time_limit_s": 12,
         "visibility_timeout_s": 13,
         "split_min_evaluations": 10**9,
+        **FAST_LEASE,
     }
     first = own_service.worker("doomed", **limits)
-    api = own_service.api()
+    api = own_service.api(**FAST_LEASE)
     job_id = api.submit(medium_spec("survivor"))
     wait_for(lambda: api.job(job_id)["status"] == "running", 60, what="running")
     wait_for(lambda: api.job(job_id)["progress"] > 0.05, 30, what="progress")
@@ -86,10 +95,12 @@ def test_sigkill_the_worker_mid_job_finishes_on_a_restarted_worker(own_service: 
 
 
 def test_a_job_that_keeps_killing_its_worker_fails_for_good(own_service: OwnService) -> None:
-    """A pool process lost mid-task puts the task back (reject_on_worker_lost); past
-    max_attempts the job fails with a message instead of looping."""
-    w = own_service.worker("poison", max_attempts=2, split_min_evaluations=10**9)
-    api = own_service.api(max_attempts=2)
+    """A pool process lost mid-task: its message comes back at once (reject_on_worker_lost) and
+    is skipped while the lost attempt's lease lives; once the lease expires (short here) a
+    reaper requeues the job. Past max_attempts the job fails with a message instead of
+    looping."""
+    w = own_service.worker("poison", max_attempts=2, split_min_evaluations=10**9, **FAST_LEASE)
+    api = own_service.api(max_attempts=2, **FAST_LEASE)
     job_id = api.submit(long_spec("poison"))
     for attempt in (1, 2):
         wait_for(
@@ -128,12 +139,14 @@ def child_kill(pid: int) -> None:
 
 
 def test_a_job_past_its_soft_time_limit_fails_with_a_message(own_service: OwnService) -> None:
-    limits = {"soft_time_limit_s": 2, "hard_time_limit_s": 6, "visibility_timeout_s": 7}
+    # The job after it must clear the same soft limit: a tiny one (small_spec took over 2 s on
+    # a loaded machine and was stopped too).
+    limits = {"soft_time_limit_s": 3, "hard_time_limit_s": 6, "visibility_timeout_s": 7}
     own_service.worker("limited", split_min_evaluations=10**9, **limits)
     api = own_service.api()
     job_id = api.submit(long_spec("too-long"))
     doc = api.wait_finished(job_id, 60, what="the job to stop at its time limit")
     assert doc["status"] == "failed" and doc["attempts"] == 1
-    assert "time limit of 2 s" in doc["error"], doc["error"]
-    nxt = api.submit(small_spec("after-limit"))
+    assert "time limit of 3 s" in doc["error"], doc["error"]
+    nxt = api.submit(tiny_spec("after-limit"))
     wait_for(lambda: api.job(nxt)["status"] == "succeeded", 60, what="the next job")

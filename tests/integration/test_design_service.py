@@ -172,7 +172,9 @@ def test_a_lost_worker_loses_no_design(
 ) -> None:
     """SIGKILL the only worker mid-design: its unacknowledged part comes back (visibility
     timeout) to a restarted worker and the job ends with exactly the local driver's designs."""
-    limits = {"soft_time_limit_s": 10, "hard_time_limit_s": 12, "visibility_timeout_s": 13}
+    # the visibility timeout short (the lost part comes back after it), the time limits below it
+    # still far above the longest task (the best design's analysis: about 3 s on a busy machine)
+    limits = {"soft_time_limit_s": 8, "hard_time_limit_s": 9, "visibility_timeout_s": 10}
     doomed = start_worker(own_redis.url, name="doomed", **limits)
     api = start_api(own_redis.url)
     spec = design_spec(designs=80, population=8, name="design-survivor")

@@ -9,6 +9,7 @@ import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -26,24 +27,58 @@ BLAS_ONE_THREAD = {
 }
 
 
-def cli_result(spec: dict[str, Any], folder: Path) -> dict[str, Any]:
-    """``fuzzyride run SPEC --out DIR``'s result.json for ``spec``."""
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / "spec.json"
-    path.write_text(json.dumps(spec), encoding="utf-8")
-    # The workers pin BLAS to one thread per process; so does this run. (The road synthesis is a
-    # BLAS matrix product, whose last bit depends on how many threads share it.)
-    env = {**os.environ, **BLAS_ONE_THREAD}
-    subprocess.run(
-        [sys.executable, "-m", "app.cli", "run", str(path), "--out", str(folder / "out")],
-        cwd=ROOT,
-        env=env,
-        check=True,
-        capture_output=True,
-        timeout=180,
-    )
-    doc: dict[str, Any] = json.loads((folder / "out" / "result.json").read_text(encoding="utf-8"))
-    return doc
+class CLIRun:
+    """``fuzzyride run SPEC --out DIR`` for ``spec``, started at once in a subprocess (so that
+    it runs on the second core while the service's one worker process computes the same
+    spec); :meth:`result` waits for it and reads its result.json."""
+
+    def __init__(self, spec: dict[str, Any], folder: Path) -> None:
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / "spec.json"
+        path.write_text(json.dumps(spec), encoding="utf-8")
+        self.out = folder / "out"
+        # The workers pin BLAS to one thread per process; so does this run. (The road synthesis
+        # is a BLAS matrix product, whose last bit depends on how many threads share it.)
+        env = {**os.environ, **BLAS_ONE_THREAD}
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "app.cli", "run", str(path), "--out", str(self.out)],
+            cwd=ROOT,
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+
+    def result(self) -> dict[str, Any]:
+        try:
+            _, err = self.proc.communicate(timeout=180)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.communicate()
+            raise
+        assert self.proc.returncode == 0, f"fuzzyride run exited {self.proc.returncode}: {err}"
+        doc: dict[str, Any] = json.loads((self.out / "result.json").read_text(encoding="utf-8"))
+        return doc
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.communicate()
+
+
+@pytest.fixture
+def start_cli() -> Iterator[Callable[[dict[str, Any], Path], CLIRun]]:
+    """Start :class:`CLIRun` runs; any still running after the test (it failed) is killed."""
+    runs: list[CLIRun] = []
+
+    def start(spec: dict[str, Any], folder: Path) -> CLIRun:
+        runs.append(CLIRun(spec, folder))
+        return runs[-1]
+
+    yield start
+    for run in runs:
+        run.stop()
 
 
 def first_difference(a: Any, b: Any, path: str = "") -> str | None:
@@ -120,9 +155,12 @@ def check_artifacts(service: Service, job_id: str, doc: dict[str, Any]) -> None:
     assert len(http.get(f"{base}/export.csv", params={"table": "bounds"}).text) < len(r.text)
 
 
-def test_submit_poll_result_identical_to_cli(service: Service, tmp_path: Path) -> None:
+def test_submit_poll_result_identical_to_cli(
+    service: Service, tmp_path: Path, start_cli: Callable[..., CLIRun]
+) -> None:
     spec = small_spec("identical")
     job = service.submit(spec)
+    cli = start_cli(spec, tmp_path / "cli")
     assert job["status"] == "queued" and job["attempts"] == 0
     doc, seen = poll_progress(service, job["id"], 90)
     assert doc["status"] == "succeeded", doc
@@ -136,22 +174,25 @@ def test_submit_poll_result_identical_to_cli(service: Service, tmp_path: Path) -
     r = service.http.get(f"/api/v1/analyses/{job['id']}/result")
     assert r.status_code == 200
     result = r.json()
-    assert_same_result(result, cli_result(spec, tmp_path / "cli"))
+    assert_same_result(result, cli.result())
     assert result["evaluations"] == doc["evaluations"]
     check_artifacts(service, job["id"], result)
     spec_back = service.http.get(f"/api/v1/analyses/{job['id']}/spec").json()
     assert spec_back == result["spec"]
 
 
-def test_split_job_runs_as_parts_with_the_same_result(service: Service, tmp_path: Path) -> None:
+def test_split_job_runs_as_parts_with_the_same_result(
+    service: Service, tmp_path: Path, start_cli: Callable[..., CLIRun]
+) -> None:
     spec = medium_spec("split")
     job = service.submit(spec)
+    cli = start_cli(spec, tmp_path / "cli")
     doc, seen = poll_progress(service, job["id"], 150)
     assert doc["status"] == "succeeded", doc
     assert doc["parts"] > 1, "a job over the split threshold runs as parts"
     assert any(stage.startswith("part ") for _, stage in seen), seen
     result = service.http.get(f"/api/v1/analyses/{job['id']}/result").json()
-    assert_same_result(result, cli_result(spec, tmp_path / "cli"))
+    assert_same_result(result, cli.result())
     # the parts' intermediate results are gone after the merge
     keys = service.redis.client().keys(f"fuzzyride:job:{job['id']}:parts")
     assert keys == []
@@ -224,7 +265,7 @@ def test_ready_and_catalog(service: Service) -> None:
 
 
 def test_split_job_with_limits_and_influence_matches_the_cli(
-    service: Service, tmp_path: Path
+    service: Service, tmp_path: Path, start_cli: Callable[..., CLIRun]
 ) -> None:
     """The service's merge task runs the same post-processing as the CLI: limits and influence."""
     spec = medium_spec("limits")
@@ -235,6 +276,7 @@ def test_split_job_with_limits_and_influence_matches_the_cli(
         {"name": "comfort", "output": "acceleration", "statistic": "rms", "upper": 1.0},
     ]
     job = service.submit(spec)
+    cli = start_cli(spec, tmp_path / "cli")
     doc, _ = poll_progress(service, job["id"], 300)
     assert doc["status"] == "succeeded", doc
     assert doc["parts"] > 1
@@ -244,4 +286,4 @@ def test_split_job_with_limits_and_influence_matches_the_cli(
     assert all((lim["evaluations"] > 0) == (lim["refinements"] > 0) for lim in result["limits"])
     assert all(0.0 <= lim["necessity"] <= lim["possibility"] <= 1.0 for lim in result["limits"])
     assert result["outputs"]["acceleration"]["influence"]
-    assert_same_result(result, cli_result(spec, tmp_path / "cli"))
+    assert_same_result(result, cli.result())

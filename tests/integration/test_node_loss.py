@@ -57,6 +57,8 @@ def test_a_worker_node_killed_mid_job_is_finished_by_another_within_90_s(
     assert doc["status"] == "running" and doc["attempts"] == 1 and doc["progress"] < 1.0
     own_service.worker("node-b", split_min_evaluations=10**9)
     t_second = time.monotonic() - t_kill
+    # the CLI's bounds, computed here while the lost job's lease runs out (the service is idle)
+    expected = _cli_bounds(spec)
 
     requeued = wait_for(
         lambda: (d := api.job(job_id))["attempts"] >= 2 and d, 90, interval=0.2, what="requeue"
@@ -74,7 +76,7 @@ def test_a_worker_node_killed_mid_job_is_finished_by_another_within_90_s(
     assert t_done < 90
     assert t_requeued < 60, "a lost job must be picked up again within 60 s"
     assert job_hash(own_service.redis, job_id).get("result_writes") == "1"
-    assert _bounds(api.result(job_id)) == _cli_bounds(spec)
+    assert _bounds(api.result(job_id)) == expected
 
 
 def test_a_part_lost_with_its_node_is_run_again_and_merged_once(own_service: OwnService) -> None:
@@ -91,6 +93,7 @@ def test_a_part_lost_with_its_node_is_run_again_and_merged_once(own_service: Own
     first.kill(signal.SIGKILL)
     parts_before = own_service.redis.client().hlen(f"fuzzyride:job:{job_id}:parts")
     own_service.worker("parts-b", **fast)
+    expected = _cli_bounds(spec)  # on the second core, while the worker runs the parts again
     done = api.wait_finished(job_id, 120, 0.3, "the split job on the second node")
     assert done["status"] == "succeeded", done
     assert done["attempts"] == 2, done  # the lost part ran twice; no slot more
@@ -100,7 +103,7 @@ def test_a_part_lost_with_its_node_is_run_again_and_merged_once(own_service: Own
     merges = int(counts.get("merge", "0"))
     assert merges == 1, counts  # the merge ran once
     assert parts_before < done["parts"]  # the kill did cut a part short
-    assert _bounds(api.result(job_id)) == _cli_bounds(spec)
+    assert _bounds(api.result(job_id)) == expected
 
 
 def test_the_redis_store_refuses_a_stale_fence(redis_server: RedisServer) -> None:

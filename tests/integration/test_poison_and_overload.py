@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from .support import OwnService, long_spec, small_spec
+from .support import OwnService, long_spec, small_spec, tiny_spec
 
 pytestmark = pytest.mark.integration
 
@@ -28,9 +28,10 @@ def test_a_job_that_kills_its_worker_every_time_fails_after_max_attempts(
 
 
 def test_a_job_over_the_hard_time_limit_fails_naming_the_limit(own_service: OwnService) -> None:
-    # A soft limit that a small job (the one after) clears even in a cold pool process on a
-    # loaded machine; the long job is the paper's case on a road four times as long (minutes).
-    limits = {"soft_time_limit_s": 20, "hard_time_limit_s": 25, "visibility_timeout_s": 26}
+    # A soft limit that the tiny job after it (under a second of work) clears even in a cold
+    # pool process on a loaded machine; the long job is the paper's case on a road four times
+    # as long (minutes).
+    limits = {"soft_time_limit_s": 8, "hard_time_limit_s": 10, "visibility_timeout_s": 11}
     own_service.worker(
         "hard-limited",
         split_min_evaluations=10**9,
@@ -45,9 +46,9 @@ def test_a_job_over_the_hard_time_limit_fails_naming_the_limit(own_service: OwnS
     job_id = api.submit(too_long)
     doc = api.wait_finished(job_id, 120, 0.3, "the job to be killed at its hard limit")
     assert doc["status"] == "failed", doc
-    assert "hard time limit of 25 s" in doc["error"], doc["error"]
+    assert "hard time limit of 10 s" in doc["error"], doc["error"]
     assert doc["attempts"] == 1
-    nxt = api.submit(small_spec("after-the-hard-limit"))
+    nxt = api.submit(tiny_spec("after-the-hard-limit"))
     after = api.wait_finished(nxt, 90, what="the next job")
     assert after["status"] == "succeeded", after
 
