@@ -223,9 +223,10 @@ _WAVINESS = {"type": "triangular", "lower": 1.8, "peak": 2.0, "upper": 2.2}
 
 
 def _shape_spec(shape: tuple[str, ...]) -> dict[str, Any]:
-    """The paper's case with an uncertain road shape, cut to a 1 s road and a small search: the
-    reference analysis synthesizes every row exactly (about 6 ms a row), the comparison does not
-    need more rows to fail when the table is off."""
+    """The paper's case with an uncertain road shape on a 1 s road with a small search: the
+    reference analysis synthesizes every row exactly (milliseconds a row, most of the test's
+    time); a table error above 1e-8 would show on any row, so some 1 700 rows (about 3 000 on
+    the 2 s road before) test it as well."""
     data = load_preset("paper")
     data["road"]["duration"] = 1.0
     if "velocity" in shape:

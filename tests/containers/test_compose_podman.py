@@ -102,7 +102,7 @@ def _finish(client: httpx.Client, job_id: str, timeout: float) -> dict[str, Any]
         doc: dict[str, Any] = client.get(f"{API}/{job_id}").json()
         return doc if doc["status"] in ("succeeded", "failed", "cancelled") else None
 
-    doc: dict[str, Any] = _wait(done, timeout, f"job {job_id} to finish", interval=1.0)
+    doc: dict[str, Any] = _wait(done, timeout, f"job {job_id} to finish", interval=0.25)
     assert doc["status"] == "succeeded", doc
     return doc
 

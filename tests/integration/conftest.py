@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import socket
 from collections.abc import Callable, Iterator
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +39,7 @@ def own_redis(tmp_path: Path) -> Iterator[RedisServer]:
 
 @pytest.fixture
 def start_worker(tmp_path: Path) -> Iterator[Callable[..., WorkerProcess]]:
-    """Start workers for one test; all are stopped afterwards."""
+    """Start workers for one test; all are killed afterwards (the test's Redis goes too)."""
     started: list[WorkerProcess] = []
 
     def start(redis_url: str, name: str = "w", concurrency: int = 1, **env: Any) -> WorkerProcess:
@@ -50,9 +49,8 @@ def start_worker(tmp_path: Path) -> Iterator[Callable[..., WorkerProcess]]:
         return w.start()
 
     yield start
-    # all at once: each takes a second or two to shut down, and they do not depend on each other
-    with ThreadPoolExecutor(max_workers=max(len(started), 1)) as pool:
-        list(pool.map(WorkerProcess.stop, started))
+    for w in started:
+        w.discard()
 
 
 @pytest.fixture

@@ -188,8 +188,8 @@ def service_env(redis_url: str, **overrides: Any) -> dict[str, str]:
     env.update(ONE_THREAD)
     env["FUZZYRIDE_REDIS_URL"] = redis_url
     env["FUZZYRIDE_UNACKED_RESTORE_INTERVAL_S"] = "1"
-    # the fixtures stop every worker after its test: a task still held (e.g. one whose pool
-    # process was killed) must not hold the teardown for the default 10 s
+    # a worker stopped with a task still held (e.g. one whose pool process was killed) must not
+    # hold the test for the default 10 s
     env["FUZZYRIDE_WORKER_SOFT_SHUTDOWN_S"] = "2"
     env["PYTHONUNBUFFERED"] = "1"
     for k, v in overrides.items():
@@ -261,6 +261,17 @@ class WorkerProcess:
             self.proc.wait(timeout=10)
         except ProcessLookupError:
             pass
+        self.proc = None
+
+    def discard(self) -> None:
+        """SIGKILL the worker and its pool processes, if still running: the end of a test's own
+        worker, whose Redis goes with the test (a clean Celery shutdown takes 1-2 s, and nothing
+        checks it there)."""
+        if self.proc is None or self.proc.poll() is not None:
+            return
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        self.proc.wait(timeout=30)
         self.proc = None
 
     def tail(self, n: int = 60) -> str:

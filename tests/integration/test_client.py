@@ -74,12 +74,31 @@ def _invalid_spec() -> dict[str, Any]:
 
 
 @pytest.fixture(scope="module")
-def local_quick(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The folder of a local ``fuzzyride run preset:quick`` (result.json, report.html)."""
+def local_quick(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Callable[[], Path]]:
+    """The folder of a local ``fuzzyride run preset:quick`` (result.json, report.html), as a
+    call that waits for it: the run starts with the first test that asks for it and goes on
+    (on the other core) while that test's job runs on the service."""
     out = tmp_path_factory.mktemp("local-quick")
-    done = _cli("run", "preset:quick", "--out", str(out), "--quiet")
-    assert done.returncode == 0, done.stderr
-    return out
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "run", "preset:quick", "--out", str(out), "--quiet"],
+        cwd=ROOT,
+        env=_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        stdin=subprocess.DEVNULL,
+    )
+
+    def folder() -> Path:
+        if proc.returncode is None:
+            _, err = proc.communicate(timeout=300)
+            assert proc.returncode == 0, err
+        return out
+
+    yield folder
+    if proc.poll() is None:
+        proc.kill()
+        proc.communicate()
 
 
 @pytest.fixture
@@ -98,7 +117,7 @@ def guarded_api(redis_server: RedisServer, start_api: Callable[..., LiveAPI]) ->
 
 
 def test_submit_wait_and_result_equal_a_local_run(
-    client: Client, local_quick: Path, capsys: pytest.CaptureFixture[str]
+    client: Client, local_quick: Callable[[], Path], capsys: pytest.CaptureFixture[str]
 ) -> None:
     job = client.submit("preset:quick")
     assert job.last is not None and job.last.status in ("queued", "running")
@@ -112,7 +131,7 @@ def test_submit_wait_and_result_equal_a_local_run(
 
     result = job.result()
     assert isinstance(result, AnalysisResult)
-    local = json.loads((local_quick / "result.json").read_text(encoding="utf-8"))
+    local = json.loads((local_quick() / "result.json").read_text(encoding="utf-8"))
     remote = json.loads(result.model_dump_json())
     diff = first_difference(_without_elapsed(local), _without_elapsed(remote))
     assert diff is None, diff
@@ -207,14 +226,14 @@ def test_an_unreachable_service_is_connection_failed() -> None:
 
 
 def test_cli_submit_wait_out_writes_what_a_local_run_writes(
-    service: Service, local_quick: Path, tmp_path: Path
+    service: Service, local_quick: Callable[[], Path], tmp_path: Path
 ) -> None:
     out = tmp_path / "remote"
     done = _cli(
         "submit", "preset:quick", "--wait", "--out", str(out), FUZZYRIDE_SERVER=service.api.url
     )
     assert done.returncode == 0, done.stderr
-    local = json.loads((local_quick / "result.json").read_text(encoding="utf-8"))
+    local = json.loads((local_quick() / "result.json").read_text(encoding="utf-8"))
     remote = json.loads((out / "result.json").read_text(encoding="utf-8"))
     diff = first_difference(_without_elapsed(local), _without_elapsed(remote))
     assert diff is None, diff
@@ -228,7 +247,7 @@ def test_cli_submit_wait_out_writes_what_a_local_run_writes(
         served = c.job(job_id.group(1)).report()
     assert (out / "report.html").read_text(encoding="utf-8") == served
     # ... and a local run's report but for the line of the compute time (elapsed_s)
-    changed = _changed_chunks((local_quick / "report.html").read_text(encoding="utf-8"), served)
+    changed = _changed_chunks((local_quick() / "report.html").read_text(encoding="utf-8"), served)
     assert len(changed) <= 1, changed[:3]
     for old, new in changed:
         for text, doc in ((old, local), (new, remote)):
@@ -319,7 +338,7 @@ def test_cli_errors_are_one_line_and_exit_2(
 
 
 def test_the_service_client_example_prints_the_alpha_cuts(
-    service: Service, local_quick: Path
+    service: Service, local_quick: Callable[[], Path]
 ) -> None:
     """docs/examples/service_client.py against the live service: it prints every output's
     α-cuts, the same numbers as a local run's result.json."""
@@ -336,7 +355,7 @@ def test_the_service_client_example_prints_the_alpha_cuts(
     assert done.returncode == 0, done.stderr
     assert "succeeded" in done.stdout
     assert "100%" in done.stderr  # the progress bar
-    local = json.loads((local_quick / "result.json").read_text(encoding="utf-8"))
+    local = json.loads((local_quick() / "result.json").read_text(encoding="utf-8"))
     for name, output in local["outputs"].items():
         assert f"{name} [{output['unit']}]" in done.stdout, done.stdout
         for b in output["history"]:

@@ -12,7 +12,7 @@ import time
 
 import pytest
 
-from .support import OwnService, job_hash, medium_spec, wait_for, wait_ok
+from .support import OwnService, job_hash, medium_spec, small_spec, wait_for, wait_ok
 
 pytestmark = pytest.mark.integration
 
@@ -41,6 +41,6 @@ def test_redis_killed_mid_job_and_restarted_loses_nothing(own_service: OwnServic
     assert doc["attempts"] == 1  # the outage was shorter than the lease: not requeued
     assert job_hash(own_redis, busy).get("result_writes") == "1"
     assert http.get(f"/api/v1/analyses/{busy}/result").status_code == 200
-    new = http.post("/api/v1/analyses", json=medium_spec("after")).json()["id"]
+    new = http.post("/api/v1/analyses", json=small_spec("after")).json()["id"]
     wait_for(lambda: api.job(new)["status"] == "succeeded", 120, what="a new job")
     http.close()
