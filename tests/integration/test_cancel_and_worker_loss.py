@@ -21,8 +21,8 @@ from .support import (
 pytestmark = pytest.mark.integration
 
 FAST_LEASE = {"lease_seconds": 5, "reaper_interval_s": 0.5}
-"""A lost job's lease expires and is reaped within about 5.5 s (the default: 20 s + 5 s). Still
-five renewals' worth (every third of it) above a slow numerical call holding the GIL."""
+"""A lost job's lease expires and is reaped within about 5.5 s (the default: 20 s + 5 s). It is
+renewed every 1.7 s: only a numerical call holding the GIL for 5 s would lose it spuriously."""
 
 
 def test_cancel_a_running_job_and_the_worker_takes_the_next(service: Service) -> None:
