@@ -39,7 +39,7 @@ def own_redis(tmp_path: Path) -> Iterator[RedisServer]:
 
 @pytest.fixture
 def start_worker(tmp_path: Path) -> Iterator[Callable[..., WorkerProcess]]:
-    """Start workers for one test; all are stopped afterwards."""
+    """Start workers for one test; all are killed afterwards (the test's Redis goes too)."""
     started: list[WorkerProcess] = []
 
     def start(redis_url: str, name: str = "w", concurrency: int = 1, **env: Any) -> WorkerProcess:
@@ -50,7 +50,7 @@ def start_worker(tmp_path: Path) -> Iterator[Callable[..., WorkerProcess]]:
 
     yield start
     for w in started:
-        w.stop()
+        w.discard()
 
 
 @pytest.fixture
