@@ -386,3 +386,16 @@ def test_a_failing_child_loses_no_figure(
     monkeypatch.setattr(rep, "_render_card", card)
     assert render_report(result, workers=2) == report
     assert sorted(rendered_here) == sorted(figure_names(result))
+
+
+def test_the_worker_builds_each_figure_once_for_the_same_figures_and_report(
+    result: AnalysisResult,
+) -> None:
+    """The worker's one pass (each Plotly figure built once, for its JSON and its report card)
+    gives the texts of the two separate builders."""
+    from app.jobs import artifacts
+
+    figures, report = artifacts.build_figures_and_report(result)
+    assert list(figures) == figure_names(result)
+    assert figures == artifacts.build_figures(result)
+    assert report == artifacts.build_report(result)

@@ -17,6 +17,7 @@ from app.contract.results import AnalysisResult, PackedArray
 __all__ = [
     "CSV_TABLES",
     "build_figures",
+    "build_figures_and_report",
     "build_report",
     "export_csv",
     "result_document",
@@ -42,6 +43,17 @@ def build_report(result: AnalysisResult) -> str:
     from app.rendering.report import render_report
 
     return render_report(result)
+
+
+def build_figures_and_report(result: AnalysisResult) -> tuple[dict[str, str], str]:
+    """:func:`build_figures` and :func:`build_report` (the same texts) with each figure built
+    once: building the Plotly figures is most of the cost of either."""
+    from app.rendering.figures import build_all, figure_doc
+    from app.rendering.report import render_report
+
+    built = build_all(result)
+    figures = {name: json.dumps(figure_doc(fig)) for name, fig in built.items()}
+    return figures, render_report(result, figures=built)
 
 
 def export_csv(doc: Mapping[str, Any], table: str = "all") -> str:

@@ -178,9 +178,7 @@ class JobRunner:
     store_retry_s: float = 120.0
     lease_s: float | None = None
     debug_fault: str | None = None
-    _design_memo: tuple[tuple[str, int], Any] | None = field(
-        default=None, init=False, repr=False
-    )
+    _design_memo: tuple[tuple[str, int], Any] | None = field(default=None, init=False, repr=False)
 
     # ----------------------------------------------------------------- entry points
 
@@ -507,9 +505,8 @@ class JobRunner:
         self._write(lambda: self.store.update(job_id, drawing, fence=fence))
         self._write(lambda: self.store.put_artifact(job_id, "result", text, fence=fence))
         try:
-            figures = artifacts.build_figures(result)
+            figures, report = artifacts.build_figures_and_report(result)
             self._write(lambda: self.store.put_figures(job_id, figures, fence=fence))
-            report = artifacts.build_report(result)
             self._write(lambda: self.store.put_artifact(job_id, "report", report, fence=fence))
         except (StoreUnavailableError, SupersededError):
             raise

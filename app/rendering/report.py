@@ -24,7 +24,7 @@ import os
 import pickle
 import re
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -193,6 +193,8 @@ class ReportContext:
 
     result: AnalysisResult
     workers: int = 1
+    figures: Mapping[str, go.Figure] | None = field(default=None, repr=False)
+    """the result's figures already built (by name), if the caller has them"""
     _names: list[str] | None = field(default=None, repr=False)
     _cards: dict[str, FigureCard] | None = field(default=None, repr=False)
 
@@ -207,7 +209,11 @@ class ReportContext:
     def cards(self) -> dict[str, FigureCard]:
         """Every figure of :attr:`figure_names`, rendered, by name."""
         if self._cards is None:
-            self._cards = render_figure_cards(self.result, self.figure_names, self.workers)
+            if self.figures is not None:
+                figs = self.figures
+                self._cards = {n: _card(figs[n], n) for n in self.figure_names}
+            else:
+                self._cards = render_figure_cards(self.result, self.figure_names, self.workers)
         return self._cards
 
 
@@ -489,7 +495,12 @@ def _figures_section(ctx: ReportContext) -> str:
 
 def _render_card(result: AnalysisResult, name: str) -> FigureCard:
     """The figure ``name`` of ``result`` built and rendered (title and subtitle taken out)."""
-    fig = build_figure(result, name)
+    return _card(build_figure(result, name), name)
+
+
+def _card(fig: go.Figure, name: str) -> FigureCard:
+    """The built figure ``name`` rendered as a card; its title and subtitle are taken out of
+    ``fig`` (which is changed)."""
     title, subtitle = _take_title(fig)
     div = fig.to_html(
         full_html=False,
@@ -738,12 +749,19 @@ def report_sections(result: AnalysisResult) -> list[str]:
 # --------------------------------------------------------------------------- the document
 
 
-def render_report(result: AnalysisResult, *, workers: int = 1) -> str:
+def render_report(
+    result: AnalysisResult,
+    *,
+    workers: int = 1,
+    figures: Mapping[str, go.Figure] | None = None,
+) -> str:
     """The report as one self-contained HTML document (plotly.js inline, nothing external);
     its figures rendered in ``workers`` processes (:func:`render_figure_cards`; the document
-    does not depend on ``workers``)."""
+    does not depend on ``workers``), or from ``figures``, every figure of the result already
+    built by name (:func:`~app.rendering.figures.build_all`; their titles are taken out, so
+    they are changed): the same document."""
     name = _spec_name(result)
-    ctx = ReportContext(result, workers)
+    ctx = ReportContext(result, workers, figures)
     shown = [s for s in SECTIONS if s.applies(ctx)]
     body = [f"<h2 id='{_e(s.key)}'>{_e(s.title)}</h2>\n{s.render(ctx)}" for s in shown]
     contents = " · ".join(f"<a href='#{_e(s.key)}'>{_e(s.title)}</a>" for s in shown)

@@ -48,6 +48,7 @@ __all__ = [
     "FigureKind",
     "build_all",
     "build_figure",
+    "figure_doc",
     "figure_json",
     "figure_names",
     "figure_on_demand",
@@ -239,7 +240,11 @@ def build_figure(result: AnalysisResult, name: str) -> go.Figure:
 
 def figure_json(result: AnalysisResult, name: str) -> dict[str, Any]:
     """The figure as a JSON-ready dict ``{"data": [...], "layout": {...}}``: builtin types only."""
-    fig = build_figure(result, name)
+    return figure_doc(build_figure(result, name))
+
+
+def figure_doc(fig: go.Figure) -> dict[str, Any]:
+    """A built figure as :func:`figure_json` gives it (the figure is not changed)."""
     plain = _plain_arrays(fig.to_plotly_json())
     doc: dict[str, Any] = json.loads(json.dumps(plain, cls=PlotlyJSONEncoder))
     return doc
