@@ -322,6 +322,44 @@ def test_envelope_matches_histories() -> None:
         assert res.envelope_max[name].shape == (road.shape[1],)
 
 
+@numba.njit
+def _lane_reductions(Y: NDArray[np.float64], nv: int) -> NDArray[np.float64]:
+    """Per row of ``Y`` (4, LANES): the kernel's lane max/min and the first valid lane (< nv)
+    equal to each (``LANES`` if none), as floats (4, 4)."""
+    out = np.empty((4, 4))
+    for o in range(4):
+        vmax, vmin = simulate_module._lane_extremes(Y, o)
+        out[o, 0] = vmax
+        out[o, 1] = vmin
+        out[o, 2] = simulate_module._first_lane(Y, o, vmax, nv)
+        out[o, 3] = simulate_module._first_lane(Y, o, vmin, nv)
+    return out
+
+
+def test_lane_reductions_bitwise_as_the_scalar_tree() -> None:
+    """The kernel's vector lane reductions are, bit for bit, the scalar halving tree (lane j with
+    j + 16, then + 8, ..., + 1; ``max(a, b)`` as ``b if b > a else a``) and the first lane below
+    ``nv`` equal to the result, on rows with ties, signed zeros, infinities and NaN."""
+    rng = np.random.default_rng(3)
+    pool = np.array([0.0, -0.0, 1.0, -1.0, 2.5, np.inf, -np.inf, np.nan])
+    for trial in range(400):
+        Y = rng.choice(pool[: 5 + trial % 4], size=(4, LANES))
+        if trial % 3 == 0:
+            Y = rng.standard_normal((4, LANES)).round(1)  # finite ties
+        nv = 1 + trial % LANES
+        got = _lane_reductions(Y, nv)
+        for o in range(4):
+            tx, tn = list(Y[o]), list(Y[o])
+            h = LANES // 2
+            while h >= 1:
+                tx = [b if b > a else a for a, b in zip(tx[:h], tx[h : 2 * h], strict=True)]
+                tn = [b if b < a else a for a, b in zip(tn[:h], tn[h : 2 * h], strict=True)]
+                h //= 2
+            first = [next((j for j in range(nv) if Y[o, j] == v), LANES) for v in (tx[0], tn[0])]
+            want = np.array([tx[0], tn[0], *first])
+            assert got[o].tobytes() == want.tobytes(), (trial, o, Y[o], nv)
+
+
 def test_threads_bitwise_identical() -> None:
     params, road, kw = _envelope_case()
     n_max = int(numba.config.NUMBA_NUM_THREADS)

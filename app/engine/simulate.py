@@ -23,7 +23,9 @@ from typing import Any, Final
 
 import numba
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.extending import intrinsic
 from numpy.typing import ArrayLike, NDArray
 
 from app.engine.iso2631 import wk_state_space
@@ -78,6 +80,86 @@ _LaneBuffers = tuple[
 
 
 # --------------------------------------------------------------------------- kernel
+# Lane reductions as LLVM vector code (numba intrinsics). One step's four outputs across the
+# LANES lanes are reduced at every sample for the envelopes; written as scalar numba loops (a
+# halving tree over a scratch array, then a lane scan that stops at the first match) LLVM kept
+# them scalar, with a mispredicted exit per scan, and they cost as much as the simulation itself.
+# Here each is a few vector instructions on the row loaded as one <LANES x double> vector, with the
+# very same element operations, so the results are bitwise those of the scalar code (NaN, signed
+# zeros and ties included).
+def _lane_row(
+    context: Any, builder: ir.IRBuilder, aty: Any, arr: Any, o: Any
+) -> Any:  # pragma: no cover - compile time
+    """Row ``o`` of the C-contiguous (4, LANES) float64 array ``arr`` as a <LANES x double>."""
+    data = context.make_array(aty)(context, builder, arr).data
+    ptr = builder.gep(data, [builder.mul(o, ir.Constant(o.type, LANES))])
+    vty = ir.VectorType(ir.DoubleType(), LANES)
+    return builder.load(builder.bitcast(ptr, vty.as_pointer()), align=8)
+
+
+def _halving_tree(builder: ir.IRBuilder, v: Any, op: str) -> Any:  # pragma: no cover
+    """Reduce the <LANES x double> ``v`` by halving: elements ``j`` and ``j + h`` (``h`` =
+    LANES/2, then LANES/4, ..., 1) combine into element ``j`` as ``select(hi op lo, hi, lo)``,
+    which is numba's ``max(lo, hi)`` (``op`` ``>``) or ``min(lo, hi)`` (``<``) elementwise."""
+    n = LANES
+    i32 = ir.IntType(32)
+    while n > 1:
+        h = n // 2
+        lo = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, h), list(range(h))))
+        hi = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, h), list(range(h, n))))
+        v = builder.select(builder.fcmp_ordered(op, hi, lo), hi, lo)
+        n = h
+    return builder.extract_element(v, ir.Constant(i32, 0))
+
+
+def _lane_extremes_typer(typingctx: Any, Y: Any, o: Any) -> Any:  # pragma: no cover - compile time
+    """``(max, min)`` of row ``o`` of the lane values ``Y`` (4, LANES): the halving tree of
+    :func:`_halving_tree` (lane ``j`` with ``j + 16``, then ``+ 8``, ..., ``+ 1``)."""
+    sig = types.UniTuple(types.float64, 2)(Y, o)
+
+    def codegen(context: Any, builder: ir.IRBuilder, signature: Any, args: Any) -> Any:
+        v = _lane_row(context, builder, signature.args[0], args[0], args[1])
+        mx = _halving_tree(builder, v, ">")
+        mn = _halving_tree(builder, v, "<")
+        return context.make_tuple(builder, signature.return_type, [mx, mn])
+
+    return sig, codegen
+
+
+#: ``_lane_extremes(Y, o) -> (max, min)`` in compiled code (:func:`_lane_extremes_typer`).
+_lane_extremes: Any = intrinsic(_lane_extremes_typer)
+
+
+def _first_lane_typer(
+    typingctx: Any, Y: Any, o: Any, x: Any, nv: Any
+) -> Any:  # pragma: no cover - compile time
+    """The lowest lane ``j < nv`` with ``Y[o, j] == x`` (``LANES`` if none; ``1 <= nv <=
+    LANES``): the lanes' ``==`` as a bit mask, limited to the first ``nv`` bits, and its count of
+    trailing zeros."""
+    sig = types.intp(Y, o, x, nv)
+
+    def codegen(context: Any, builder: ir.IRBuilder, signature: Any, args: Any) -> Any:
+        v = _lane_row(context, builder, signature.args[0], args[0], args[1])
+        i32, i64 = ir.IntType(32), ir.IntType(64)
+        xs = builder.insert_element(ir.Constant(v.type, ir.Undefined), args[2], ir.Constant(i32, 0))
+        xs = builder.shuffle_vector(xs, xs, ir.Constant(ir.VectorType(i32, LANES), [0] * LANES))
+        bits = builder.zext(
+            builder.bitcast(builder.fcmp_ordered("==", v, xs), ir.IntType(LANES)), i64
+        )
+        one = ir.Constant(i64, 1)
+        nv64 = context.cast(builder, args[3], signature.args[3], types.int64)
+        bits = builder.and_(bits, builder.sub(builder.shl(one, nv64), one))
+        lane = builder.cttz(bits, ir.Constant(ir.IntType(1), 0))  # 64 when no bit is set
+        none = ir.Constant(i64, LANES)
+        return builder.select(builder.icmp_unsigned("<", lane, none), lane, none)
+
+    return sig, codegen
+
+
+#: ``_first_lane(Y, o, x, nv) -> lane`` in compiled code (:func:`_first_lane_typer`).
+_first_lane: Any = intrinsic(_first_lane_typer)
+
+
 # Inline helpers: numba inlines them into the kernels at the IR level (``inline="always"``): the
 # kernels compute the same flops in the same order as with the code written out (bitwise the
 # same results) and run as fast (benchmarks/bench_simulate.py).
@@ -284,8 +366,6 @@ def _kernel(
         R = np.empty((12, W))
         I = np.empty((8, W), dtype=np.int32)  # noqa: E741
         Y = np.empty((4, W))
-        TX = np.empty(W // 2)
-        TN = np.empty(W // 2)
         for c in range(c_lo, c_hi):
             b0, nv = _load_chunk(batch, c, lanes, S)
             for j in range(W):
@@ -331,35 +411,20 @@ def _kernel(
                                 for j in range(nv):
                                     hist[s, b0 + j, k] = Y[o, j]
                     if do_env:
-                        # Lane maxima/minima by a halving tree (elementwise, vectorizable);
-                        # padding lanes duplicate a valid lane, so they never change the
-                        # extreme value, and the index scan stops at the first valid lane.
+                        # padding lanes duplicate a valid lane: they never change the extreme
+                        # value, and the lane search is limited to the nv valid lanes
                         for o in range(4):
-                            for j in range(W // 2):
-                                a = Y[o, j]
-                                c = Y[o, j + W // 2]
-                                TX[j] = max(a, c)
-                                TN[j] = min(a, c)
-                            h = W // 4
-                            while h >= 1:
-                                for j in range(h):
-                                    TX[j] = max(TX[j], TX[j + h])
-                                    TN[j] = min(TN[j], TN[j + h])
-                                h //= 2
-                            vmax = TX[0]
-                            vmin = TN[0]
+                            vmax, vmin = _lane_extremes(Y, o)
                             if vmax > env_f[p, o, k]:
-                                for j in range(nv):
-                                    if Y[o, j] == vmax:
-                                        env_f[p, o, k] = Y[o, j]
-                                        env_i[p, o, k] = b0 + j
-                                        break
+                                j = _first_lane(Y, o, vmax, nv)
+                                if j < nv:
+                                    env_f[p, o, k] = Y[o, j]
+                                    env_i[p, o, k] = b0 + j
                             if vmin < env_f[p, 4 + o, k]:
-                                for j in range(nv):
-                                    if Y[o, j] == vmin:
-                                        env_f[p, 4 + o, k] = Y[o, j]
-                                        env_i[p, 4 + o, k] = b0 + j
-                                        break
+                                j = _first_lane(Y, o, vmin, nv)
+                                if j < nv:
+                                    env_f[p, 4 + o, k] = Y[o, j]
+                                    env_i[p, 4 + o, k] = b0 + j
             for j in range(nv):
                 b = b0 + j
                 for q in range(12):
