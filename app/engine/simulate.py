@@ -327,6 +327,29 @@ def _fold(
     return mx, imx, mn, imn, ss
 
 
+@njit(inline="always")
+def _env_update(
+    ef: NDArray[np.float64],
+    ei: NDArray[np.int64],
+    k: int,
+    Y: NDArray[np.float64],
+    o: int,
+    b0: int,
+    nv: int,
+    v: float,
+    upper: bool,
+) -> None:  # pragma: no cover - compiled
+    """Fold a chunk's lane extreme ``v`` of output ``o`` at sample ``k`` into the envelope row
+    ``ef``/``ei`` (the maximum when ``upper``, else the minimum): if ``v`` strictly beats it, the
+    first valid lane equal to ``v`` gives the value and the batch index ``b0 + lane``."""
+    j = _first_lane(Y, o, v, nv)
+    e = ef[k]
+    better = (v > e if upper else v < e) & (j < nv)
+    y = Y[o, min(j, nv - 1)]
+    ef[k] = y if better else e
+    ei[k] = b0 + j if better else ei[k]
+
+
 @njit(cache=True, nogil=True, parallel=True, fastmath=set(_FASTMATH))
 def _kernel(
     batch: _Batch,
@@ -411,20 +434,16 @@ def _kernel(
                                 for j in range(nv):
                                     hist[s, b0 + j, k] = Y[o, j]
                     if do_env:
-                        # padding lanes duplicate a valid lane: they never change the extreme
-                        # value, and the lane search is limited to the nv valid lanes
+                        # Padding lanes duplicate a valid lane: they never change the extreme
+                        # value, and the lane search is limited to the nv valid lanes. The
+                        # updates are selects, not branches: from a part's second chunk on they
+                        # are data dependent and were mispredicted about half the time.
                         for o in range(4):
                             vmax, vmin = _lane_extremes(Y, o)
-                            if vmax > env_f[p, o, k]:
-                                j = _first_lane(Y, o, vmax, nv)
-                                if j < nv:
-                                    env_f[p, o, k] = Y[o, j]
-                                    env_i[p, o, k] = b0 + j
-                            if vmin < env_f[p, 4 + o, k]:
-                                j = _first_lane(Y, o, vmin, nv)
-                                if j < nv:
-                                    env_f[p, 4 + o, k] = Y[o, j]
-                                    env_i[p, 4 + o, k] = b0 + j
+                            _env_update(env_f[p, o], env_i[p, o], k, Y, o, b0, nv, vmax, True)
+                            _env_update(
+                                env_f[p, 4 + o], env_i[p, 4 + o], k, Y, o, b0, nv, vmin, False
+                            )
             for j in range(nv):
                 b = b0 + j
                 for q in range(12):
