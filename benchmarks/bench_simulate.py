@@ -6,6 +6,9 @@ cycle/m, w = 2) at v = 20 m/s, each variant's road scaled by sqrt(G0 / 256e-6) w
 G0 in [128e-6, 512e-6]; 10 s at dt = 1 ms (N = 10^4 samples); max and min of all four
 outputs. fuzzyride timings include the discretization (expm) and all per-call work.
 
+The B = 240 rows also time the call with ``envelope=True`` (the per-step min/max across the
+batch with the lowest index attaining it, as the analysis asks for every simulation).
+
 Run: ``python benchmarks/bench_simulate.py [--batch 1000] [--repeats 5] [--lsim 5]``.
 The last line is ``sims_per_s_per_core=<float> ratio_vs_lsim=<float>``.
 """
@@ -106,6 +109,10 @@ def main() -> None:
     c240n_best, c240n_med = best_and_median(
         lambda: simulate(p240, road, DT, road_scale=s240, threads=n_threads), 10
     )
+    # the same with the per-step envelope across the batch (what the analysis asks for)
+    e240_best, e240_med = best_and_median(
+        lambda: simulate(p240, road, DT, road_scale=s240, envelope=True, threads=1), 10
+    )
 
     # scipy.signal.lsim on a few of the same variants, same reductions
     params, scale = batches[0]
@@ -138,6 +145,7 @@ def main() -> None:
         (f"fuzzyride threads={n_threads}, B={B}", tn_best, tn_med, sims_all),
         ("fuzzyride threads=1, B=240", c240_best, c240_med, 240 / c240_best),
         (f"fuzzyride threads={n_threads}, B=240", c240n_best, c240n_med, 240 / c240n_best),
+        ("fuzzyride threads=1, B=240, envelope", e240_best, e240_med, 240 / e240_best),
         ("per-call overhead B=240 (N=2)", oh_best, oh_med, float("nan")),
         (f"scipy.signal.lsim x{k} (sequential)", t_lsim, t_lsim, sims_lsim),
     ]
@@ -145,7 +153,8 @@ def main() -> None:
         print(f"{label:<40}{best * 1e3:>12.3f}{med * 1e3:>13.3f}{rate:>14.1f}")
     print(
         f"per-core all-thread speed-up: {sims_all / sims_core:.2f}x; "
-        f"B=240 overhead share (threads=1): {oh_best / c240_best:.1%}"
+        f"B=240 overhead share (threads=1): {oh_best / c240_best:.1%}; "
+        f"envelope cost at B=240 (threads=1): +{e240_best / c240_best - 1.0:.0%}"
     )
     print(f"max rel. difference of extremes vs lsim: {worst:.2e}")
     print(f"sims_per_s_per_core={sims_core:.1f} ratio_vs_lsim={sims_core / sims_lsim:.1f}")
