@@ -10,9 +10,12 @@ histories the memory is ``O(B + N)``: no ``(B, N)`` array is ever allocated.
 
 Kernel layout: variants are processed in lanes of :data:`LANES` (structure of arrays,
 time-outer / lane-inner so LLVM vectorizes across variants); lanes are grouped into
-contiguous per-thread parts run with ``prange``. Every variant is computed by the same
-code at the same lane position whatever the thread count, and the per-part envelopes
-are reduced in batch order, so results are bitwise identical for any ``threads``.
+contiguous per-thread parts run with ``prange``. The per-step envelope across a chunk's lanes
+(maximum, minimum and the lowest lane attaining each) is written as LLVM vector code
+(:func:`_lane_extremes`, :func:`_first_lane`), which LLVM did not make of the scalar loops.
+Every variant is computed by the same code at the same lane position whatever the thread
+count, and the per-part envelopes are reduced in batch order, so results are bitwise
+identical for any ``threads``.
 """
 
 from __future__ import annotations
