@@ -72,6 +72,16 @@ _FASTMATH: Final[frozenset[str]] = frozenset({"contract"})
 #: The kernels' batch: per-variant coefficients ``coef`` (B, n_coef), road rows ``row`` (B,) and
 #: scales ``scale`` (B,), and the road table ``road`` (R, N).
 _Batch = tuple[NDArray[np.float64], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]
+#: The kernels' results: ``red_f`` (B, 12) = [max x4, min x4, sum of squares x4], ``red_i`` (B, 8) =
+#: [argmax x4, argmin x4], the envelopes ``env_f``/``env_i`` (n_parts, 8, N) = [max x4, min x4]
+#: and their batch indices, the histories ``hist`` (n_hist, B, N).
+_Out = tuple[
+    NDArray[np.float64],
+    NDArray[np.int64],
+    NDArray[np.float64],
+    NDArray[np.int64],
+    NDArray[np.float64],
+]
 #: cf, rw, sc, U, UN of :func:`_lane_buffers`.
 _LaneBuffers = tuple[
     NDArray[np.float64],
@@ -353,6 +363,19 @@ def _env_update(
     ei[k] = b0 + j if better else ei[k]
 
 
+@njit(inline="always")
+def _env_start(
+    env_f: NDArray[np.float64], env_i: NDArray[np.int64], p: int, N: int
+) -> None:  # pragma: no cover - compiled
+    """Part ``p``'s envelopes before any variant: max -inf, min +inf, no index (-1)."""
+    for q in range(4):
+        for k in range(N):
+            env_f[p, q, k] = -np.inf
+            env_f[p, 4 + q, k] = np.inf
+            env_i[p, q, k] = -1
+            env_i[p, 4 + q, k] = -1
+
+
 @njit(cache=True, nogil=True, parallel=True, fastmath=set(_FASTMATH))
 def _kernel(
     batch: _Batch,
@@ -360,31 +383,22 @@ def _kernel(
     do_env: bool,
     do_hist: bool,
     hist_slot: NDArray[np.intp],
-    red_f: NDArray[np.float64],
-    red_i: NDArray[np.int64],
-    env_f: NDArray[np.float64],
-    env_i: NDArray[np.int64],
-    hist: NDArray[np.float64],
+    out: _Out,
 ) -> None:  # pragma: no cover - compiled
     """Run the whole batch.
 
-    batch: coef (B, 27), row (B,), scale (B,), road (R, N); outputs red_f (B, 12) =
-    [max x4, min x4, sum of squares x4], red_i (B, 8) = [argmax x4, argmin x4],
-    env_f/env_i (n_parts, 8, N) per-part envelopes [max x4, min x4] (reduced into part 0
-    at the end when ``do_env``), hist (n_hist, B, N) when ``do_hist``.
+    batch: coef (B, 27), row (B,), scale (B,), road (R, N); ``out`` (:data:`_Out`): the
+    per-part envelopes are reduced into part 0 at the end when ``do_env``, the histories are
+    written when ``do_hist``.
     """
+    red_f, red_i, env_f, env_i, hist = out
     W = LANES
     road = batch[3]
     B, N = _batch_dims(batch)
     for p in prange(n_parts):
         c_lo, c_hi = _part_chunks(p, n_parts, B)
         if do_env:
-            for q in range(4):
-                for k in range(N):
-                    env_f[p, q, k] = -np.inf
-                    env_f[p, 4 + q, k] = np.inf
-                    env_i[p, q, k] = -1
-                    env_i[p, 4 + q, k] = -1
+            _env_start(env_f, env_i, p, N)
         need_y = do_env or do_hist
         lanes = _lane_buffers(_N_COEF)
         cf, rw, sc, U, UN = lanes
@@ -502,11 +516,7 @@ def _kernel_single(
     do_env: bool,
     do_hist: bool,
     hist_slot: NDArray[np.intp],
-    red_f: NDArray[np.float64],
-    red_i: NDArray[np.int64],
-    env_f: NDArray[np.float64],
-    env_i: NDArray[np.int64],
-    hist: NDArray[np.float64],
+    out: _Out,
 ) -> None:  # pragma: no cover - compiled
     """:func:`_kernel` for a small batch, in the calling thread: one variant at a time with its
     state in registers (a lane chunk costs as much for one variant as for :data:`LANES`).
@@ -516,15 +526,11 @@ def _kernel_single(
     reductions of :func:`_reduce` by :func:`_fold`) in the same order, and the envelopes keep the
     lowest batch index attaining each extreme, as the lane kernel does for finite outputs.
     """
+    red_f, red_i, env_f, env_i, hist = out
     coef, row, scale, road = batch
     B, N = _batch_dims(batch)
     if do_env:
-        for q in range(4):
-            for k in range(N):
-                env_f[0, q, k] = -np.inf
-                env_f[0, 4 + q, k] = np.inf
-                env_i[0, q, k] = -1
-                env_i[0, 4 + q, k] = -1
+        _env_start(env_f, env_i, 0, N)
     for b in range(B):
         cf = coef[b]
         r = row[b]
@@ -1074,11 +1080,7 @@ def simulate(
                 bool(envelope),
                 bool(histories),
                 hist_slot,
-                red_f,
-                red_i,
-                env_f,
-                env_i,
-                hist,
+                (red_f, red_i, env_f, env_i, hist),
             )
         else:
             _kernel(
@@ -1087,11 +1089,7 @@ def simulate(
                 bool(envelope),
                 bool(histories),
                 hist_slot,
-                red_f,
-                red_i,
-                env_f,
-                env_i,
-                hist,
+                (red_f, red_i, env_f, env_i, hist),
             )
         if weighted_rms:
             wsum = np.empty(B)
