@@ -277,6 +277,45 @@ def test_polish_budget_is_a_hard_cap_and_threads_end() -> None:
     assert threading.active_count() == before
 
 
+def _polish_rows(p: PolishSearch, fun: object) -> tuple[list[F], float, str]:
+    rows: list[F] = []
+    while (X := p.ask()) is not None:
+        rows.append(X.copy())
+        p.tell(fun(X))  # type: ignore[operator]
+    return rows, p.best_value, p.message
+
+
+@pytest.mark.parametrize(
+    "fun, lo, hi, x0, budget",
+    [
+        (sphere, [-5, -5, -5], [5, 5, 5], [4.0, -4.0, 0.0], 400),  # converges (tolerances)
+        (rosenbrock, [-2, -2], [2, 2], [-1.5, 1.9], 60),  # budget spent mid-iteration
+        (rastrigin, [-1, -2, 0], [2, 0, 1], [2.0, 0.0, 1.0], 200),  # starts on the upper faces
+        (ackley, [0, 0, 0], [1, 1, 1], [0.0, 1.0, 0.5], 150),  # minimum outside: ends on faces
+        (linear, [-1, -1, -1, -1, -1], [1, 1, 1, 1, 1], [0.9, 0.1, -0.5, 0.3, 0.0], 3),
+    ],
+)
+@pytest.mark.parametrize("maximize", [False, True])
+def test_nelder_mead_generator_is_scipys_minimizer_row_for_row(
+    fun: object, lo: list[float], hi: list[float], x0: list[float], budget: int, maximize: bool
+) -> None:
+    """The thread-free Nelder-Mead asks for bitwise the rows scipy.optimize.minimize asks for,
+    ends on the same best value, with the same message (the reference: scipy in its thread)."""
+    f0 = float(fun(np.array([x0]))[0])  # type: ignore[operator]
+    runs = [
+        _polish_rows(
+            PolishSearch(lo, hi, x0, f0, maximize=maximize, budget=budget, threaded=threaded),
+            fun,
+        )
+        for threaded in (False, True)
+    ]
+    (rows, best, msg), (ref_rows, ref_best, ref_msg) = runs
+    assert len(rows) == len(ref_rows) > 0
+    for a, b in zip(rows, ref_rows, strict=True):
+        assert np.array_equal(a, b)
+    assert best == ref_best and msg == ref_msg
+
+
 @pytest.mark.parametrize(
     "kw, match",
     [

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import queue
 import threading
+from collections.abc import Generator
 from typing import Any
 
 import numpy as np
@@ -12,6 +13,7 @@ from numpy.typing import ArrayLike
 from app.engine.search.box import _as_bounds, _UnitMap
 from app.engine.search.defaults import POLISH_METHODS, _is_int
 from app.engine.search.hull import BestOf, Incumbent
+from app.engine.search.nelder_mead import nelder_mead
 from app.engine.search.protocol import FloatArray, History, PendingRows
 
 __all__ = ["PolishSearch"]
@@ -26,12 +28,15 @@ _FINISHED = object()
 
 
 class PolishSearch(BestOf, PendingRows):
-    """Bounded local polish with :func:`scipy.optimize.minimize`, in ask/tell form.
+    """Bounded local polish (scipy's Nelder–Mead or Powell), in ask/tell form.
 
-    scipy's minimizers call the objective one point at a time, so the minimizer runs in a worker
-    thread whose objective hands each point to :meth:`ask` and waits for :meth:`tell`. A driver can
-    therefore advance many polishes in lockstep, one row each per batched model call; the result of
-    each polish depends only on its own values (deterministic for a deterministic model).
+    A driver can advance many polishes in lockstep, one row each per batched model call; the
+    result of each polish depends only on its own values (deterministic for a deterministic
+    model). Nelder–Mead runs as a generator in the caller's thread
+    (:func:`~app.engine.search.nelder_mead.nelder_mead`, bitwise scipy's steps). Powell is
+    :func:`scipy.optimize.minimize` itself, which calls the objective one point at a time: it runs
+    in a worker thread whose objective hands each point to :meth:`ask` and waits for
+    :meth:`tell`.
 
     Works in normalized coordinates ``[0, 1]^d`` with bounds, from ``x0`` whose value ``f0`` is
     known (not re-evaluated). ``budget`` is a hard cap on model rows, enforced here (scipy's
@@ -40,7 +45,8 @@ class PolishSearch(BestOf, PendingRows):
 
     * ``"Nelder-Mead"`` (default): a local simplex search; the initial simplex is ``x0`` plus a
       step of ``step`` (normalized units, default 0.05 = 5 % of the box) along each axis, taken
-      inwards where ``x0`` is on the upper face.
+      inwards where ``x0`` is on the upper face. ``threaded=True`` runs scipy's own minimizer in
+      a thread instead of the generator (the same rows bit for bit; for the tests).
     * ``"Powell"``: with bounds, scipy's Powell minimizes along each direction over the *whole*
       feasible segment, so it may leave the basin that the spiral found (then it ends worse than
       it started; the best point seen is kept either way).
@@ -58,6 +64,7 @@ class PolishSearch(BestOf, PendingRows):
         method: str = "Nelder-Mead",
         xtol: float = 1e-10,
         step: float = 0.05,
+        threaded: bool = False,
     ) -> None:
         lo, hi = _as_bounds(lower, upper)
         if method not in POLISH_METHODS:
@@ -75,6 +82,9 @@ class PolishSearch(BestOf, PendingRows):
         self.method = method
         self.xtol = float(xtol)
         self.step = float(step)
+        # Nelder-Mead only: scipy's minimizer in a thread instead of the generator (the
+        # reference the tests compare the generator with; Powell always runs so)
+        self.threaded = bool(threaded)
         self.nfev = 0
         self.history = History()
         self.message = ""
@@ -86,10 +96,59 @@ class PolishSearch(BestOf, PendingRows):
         self._error: BaseException | None = None
         self._pending: FloatArray | None = None
         self._scipy_message = ""
+        self._steps: Generator[FloatArray, float, str] | None = None
+        self._reply: float | None = None  # the value the generator is sent next
         if self._finished:
             self.message = "polish: no budget"
 
-    # worker thread ----------------------------------------------------------------------------
+    def _simplex(self) -> FloatArray:
+        """Nelder–Mead's initial simplex: ``u0`` and a step along each axis (inwards at the
+        upper face)."""
+        h = np.where(self._u0 + self.step <= 1.0, self.step, -self.step)
+        return np.vstack([self._u0, self._u0 + np.diag(h)])
+
+    # Nelder-Mead: a generator in this thread ---------------------------------------------------
+
+    def _ask_steps(self) -> FloatArray | None:
+        """The next row of the Nelder–Mead generator (the same objective rules as
+        :meth:`_objective`: the start is known, the budget is a hard cap), None when it ended."""
+        if self._steps is None:
+            ones = np.ones(self.d)
+            self._steps = nelder_mead(
+                self._simplex(),
+                np.zeros(self.d),
+                ones,
+                xatol=self.xtol,
+                fatol=1e-14,
+                maxfev=self.budget + 1,
+            )
+            self._reply = None
+        while True:
+            try:
+                reply, self._reply = self._reply, None
+                raw = next(self._steps) if reply is None else self._steps.send(reply)
+            except StopIteration as stop:
+                self._end(str(stop.value))
+                return None
+            u = np.clip(np.asarray(raw, dtype=np.float64).reshape(-1), 0.0, 1.0)
+            if np.array_equal(u, self._u0):
+                self._reply = self._g0
+                continue
+            if self._asked >= self.budget:
+                self._steps.close()
+                self._end("evaluation budget spent")
+                return None
+            self._asked += 1
+            X = self._map.to_x(u)[None, :]
+            self._pending = X
+            return X
+
+    def _end(self, scipy_message: str) -> None:
+        self._scipy_message = scipy_message
+        self._finished = True
+        self.message = f"polish ({self.method}): {self.nfev} evaluations, {self._scipy_message}"
+
+    # Powell: scipy's minimizer in a worker thread ----------------------------------------------
 
     def _objective(self, u: FloatArray) -> float:
         u = np.clip(np.asarray(u, dtype=np.float64).reshape(-1), 0.0, 1.0)
@@ -110,14 +169,12 @@ class PolishSearch(BestOf, PendingRows):
             bounds = [(0.0, 1.0)] * self.d
             if self.method == "Powell":
                 opts: dict[str, Any] = {"xtol": self.xtol, "ftol": 1e-14, "maxfev": self.budget + 1}
-            else:
-                h = np.where(self._u0 + self.step <= 1.0, self.step, -self.step)
-                simplex = np.vstack([self._u0, self._u0 + np.diag(h)])
+            else:  # scipy's own Nelder-Mead (the generator's reference in the tests)
                 opts = {
                     "xatol": self.xtol,
                     "fatol": 1e-14,
                     "maxfev": self.budget + 1,
-                    "initial_simplex": simplex,
+                    "initial_simplex": self._simplex(),
                 }
             # here, not at import: scipy.optimize costs ~0.36 s to import, and the spec (which
             # every CLI command loads) imports the search package for its defaults
@@ -139,6 +196,8 @@ class PolishSearch(BestOf, PendingRows):
     def ask(self) -> FloatArray | None:
         if self._finished:
             return None
+        if self.method == "Nelder-Mead" and not self.threaded:
+            return self._ask_steps()
         if self._thread is None:
             self._thread = threading.Thread(target=self._run, name="fuzzyride-polish", daemon=True)
             self._thread.start()
@@ -160,9 +219,15 @@ class PolishSearch(BestOf, PendingRows):
         g, _ = self._best.update(X, values)
         self.nfev += 1
         self.history.append(self._best.value, self.nfev, "polish")
-        self._replies.put(float(g[0]))
+        if self._steps is not None:
+            self._reply = float(g[0])
+        else:
+            self._replies.put(float(g[0]))
 
     def close(self) -> None:
+        if self._steps is not None and not self._finished:
+            self._steps.close()
+            self._finished = True
         if self._thread is not None and not self._finished:
             self._replies.put(_ABORT)
             self._thread.join()
