@@ -89,7 +89,15 @@ def test_spectral_defaults_and_counts() -> None:
     spec = parse_spec(spectral_spec(model__m1=tri(280.35, 311.5, 342.65)))
     assert spec.spectral_targets() == {o: list(APPLICABLE_STATISTICS[o]) for o in spec.outputs}
     assert spec.analysis.spectral_settings().points == 5
-    assert [p.kind for p in plan_parts(spec)] == ["spectral"]
+    # the searches split by output into two parts of about as many targets; the first folds
+    # the envelope pool
+    parts = plan_parts(spec)
+    assert [(p.kind, p.outputs, p.pool) for p in parts] == [
+        ("spectral", ["tire_force", "road_holding"], True),
+        ("spectral", ["acceleration", "working_space"], False),
+    ]
+    # nothing uncertain: one part of every output
+    assert [p.outputs for p in plan_parts(parse_spec(spectral_spec()))] == [list(spec.outputs)]
     both = parse_spec({**spectral_spec(), "analysis": {"modes": ["history", "spectral"]}})
     assert [p.kind for p in plan_parts(both)][-1] == "spectral"
     # 1 wide level (0 and 0.5 are wide, 1 is a point): searches 2 x 11 targets x points x gens
@@ -355,6 +363,57 @@ def test_result_contract_keys_and_determinism() -> None:
     peak = spectral_statistics(PEAK, ROAD)
     one = next(e for e in a["outputs"]["tire_force"]["spectral"] if e["alpha"] == 1.0)
     assert one["lower"] == pytest.approx(float(peak["tire_force"][one["statistic"]][0]), rel=1e-14)
+
+
+def _doc(result: Any) -> dict[str, Any]:
+    doc = json.loads(result.model_dump_json())
+    doc.pop("elapsed_s")
+    return doc
+
+
+@pytest.mark.parametrize("n_parts", [1, 3, 4])
+def test_the_result_does_not_depend_on_how_the_searches_are_split(
+    n_parts: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Bounds, argmins, evaluation counts, envelopes and their pool sizes of the default split
+    (two parts, one process) are those of one part and of three or four parts, and those of the
+    parts run in threads with the second forked (``workers=2``): the vertices and Monte Carlo
+    rows every part evaluates count once."""
+    data = spectral_spec(
+        model__m1=tri(280.35, 311.5, 342.65),
+        road__G0=tri(128e-6, 256e-6, 512e-6),
+        road__velocity=tri(15.0, 20.0, 25.0),
+    )
+    spec = parse_spec(data)
+    assert len(plan_parts(spec)) == 2
+    two = _doc(run_analysis(spec))
+    assert _doc(run_analysis(spec, workers=2)) == two
+    monkeypatch.setattr("app.analysis.plan.SPECTRAL_PARTS", n_parts)
+    parts = plan_parts(spec)
+    assert len(parts) == n_parts and sum(p.pool for p in parts) == 1
+    assert _doc(run_analysis(spec)) == two
+    assert _doc(run_analysis(spec, workers=2)) == two
+
+
+def test_a_forked_part_s_error_and_a_stop_reach_the_caller(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from app.analysis import Cancelled
+
+    spec = parse_spec(spectral_spec(model__m1=tri(280.35, 311.5, 342.65)))
+    real = __import__("app.analysis.parts", fromlist=["run_part"]).run_part
+
+    def failing(spec: Any, part: Any, **kw: Any) -> Any:
+        if not part.pool:
+            raise ValueError("boom in the child")
+        return real(spec, part, **kw)
+
+    monkeypatch.setattr("app.analysis.parts.run_part", failing)
+    with pytest.raises(ValueError, match="boom in the child"):
+        run_analysis(spec, workers=2)
+    monkeypatch.setattr("app.analysis.parts.run_part", real)
+    with pytest.raises(Cancelled):
+        run_analysis(spec, workers=2, should_stop=lambda: True)
 
 
 def test_simulate_writes_the_spectral_statistics(tmp_path: Path) -> None:

@@ -28,7 +28,7 @@ from app.analysis.part_results import (
     TraceDoc,
     as_part_result,
 )
-from app.analysis.spectral_merge import merge_spectral
+from app.analysis.spectral_merge import merge_spectral, spectral_evaluations
 from app.analysis.summaries import input_summaries, road_summary, stationary_road_summary
 from app.contract.catalog import OUTPUT_UNITS
 from app.contract.plausibility import with_run_warnings
@@ -82,14 +82,13 @@ def merge_parts(
     half: dict[float, LevelEnvelope] = {}
     hulls: dict[float, dict[str, HullDoc]] = {}
     fixed_bounds: dict[str, dict[str, list[BoundDoc]]] = {}
-    spectral_doc: SpectralPartResult | None = None
+    spectral_docs: list[SpectralPartResult] = []
     for doc in map(as_part_result, part_results):
         if isinstance(doc, InfluencePartResult):
             evaluations += doc.propagation.evaluations
             fixed_bounds[doc.fixed] = doc.propagation.bounds
         elif isinstance(doc, SpectralPartResult):
-            spectral_doc = doc
-            evaluations += doc.propagation.evaluations + doc.pool_evaluations
+            spectral_docs.append(doc)
             clamp_count += doc.propagation.clamp_count
         elif isinstance(doc, HistoryPartResult):
             prop = doc.propagation
@@ -174,8 +173,9 @@ def merge_parts(
         )
         out_results[name].rms = bounds.get(f"{name}.rms", [])
         out_results[name].weighted_rms = bounds.get(f"{name}.weighted_rms", [])
-    if spectral_doc is not None:
-        clamp_count += merge_spectral(spec, spectral_doc, out_results)
+    if spectral_docs:
+        evaluations += spectral_evaluations(spec, spectral_docs)
+        clamp_count += merge_spectral(spec, spectral_docs, out_results)
     if fixed_bounds:
         for name in outputs:
             out_results[name].influence = _influence(

@@ -213,6 +213,10 @@ class SpectralPartResult(_Doc):
     frequency_hz: list[float]
     envelopes: dict[float, SpectralEnvelopeDoc] = Field(default_factory=dict)
     pool_evaluations: int = 0
+    points: dict[float, EncodedArray] = Field(default_factory=dict)
+    """A part run without folding (``run_spectral_part(..., fold=False)``): the points it
+    evaluated per α, ``(B, n_inputs)``, instead of ``envelopes``
+    (:func:`~app.analysis.spectral_part.fold_points` folds them)."""
 
 
 AnyPartResult = HistoryPartResult | LevelPartResult | InfluencePartResult | SpectralPartResult

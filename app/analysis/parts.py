@@ -24,10 +24,13 @@ def run_part(
     should_stop: Callable[[], bool] | None = None,
     threads: int | None = None,
     encode: bool = True,
+    fold: bool = True,
 ) -> AnyPartResult:
     """Run one part; its typed result for :func:`~app.analysis.merge_parts`. Raises Cancelled
     when stopped. ``encode=False`` (a part merged in this process) hands its envelopes over as
-    live arrays instead of encoded documents: the result is then not serializable as a whole."""
+    live arrays instead of encoded documents: the result is then not serializable as a whole.
+    ``fold=False``: a spectral part without the pool returns its points instead of envelopes
+    (:func:`~app.analysis.spectral_part.run_spectral_part`); other parts ignore it."""
     ctx = PartContext.build(spec)
     run = PartRun(progress or (lambda f, s: None), should_stop, threads, encode)
     if part.kind == "influence":
@@ -40,7 +43,7 @@ def run_part(
     if part.kind == "history":
         return run_history_part(ctx, part, run)
     if part.kind == "spectral":
-        return run_spectral_part(ctx, part, run)
+        return run_spectral_part(ctx, part, run, fold=fold or part.pool)
     return run_level_part(ctx, part, run)
 
 

@@ -9,7 +9,12 @@ from pydantic import BaseModel, ConfigDict
 
 from app.contract.spec import Spec
 
-__all__ = ["Part", "ProgressCallback", "plan_parts"]
+__all__ = ["SPECTRAL_PARTS", "Part", "ProgressCallback", "plan_parts", "spectral_part_targets"]
+
+SPECTRAL_PARTS = 2
+"""The spectral searches of a job are split between at most this many parts, by output (a
+spectral evaluation is cheap, but its searches are pure Python, bound to one core by the GIL:
+two parts use two processes; see :mod:`app.analysis.run`)."""
 
 ProgressCallback = Callable[[float, str], None]
 """``progress(fraction in [0, 1], stage text)``."""
@@ -29,6 +34,10 @@ class Part(BaseModel):
     designs: list[dict[str, float]] = []
     """``design`` parts only: the design points whose inner analyses the part runs
     (:mod:`app.design`); the outer search makes them, :func:`plan_parts` never does."""
+    pool: bool = True
+    """``spectral`` parts only: whether the part folds the α-boxes' Sobol pool into its FRF/PSD
+    envelopes (the first spectral part of a job does; the others fold only the points that
+    their own searches and cross-checks evaluate)."""
 
     @property
     def label(self) -> str:
@@ -39,13 +48,13 @@ class Part(BaseModel):
         if self.kind == "history":
             return f"history of {', '.join(self.outputs)}"
         if self.kind == "spectral":
-            return f"spectral statistics and FRF envelopes of {', '.join(self.outputs)}"
+            return f"spectral statistics of {', '.join(self.outputs)}"
         return f"cross-checks and pool at alpha {self.alphas[0]:g}"
 
 
 def plan_parts(spec: Spec) -> list[Part]:
     """The parts of a job, in a fixed order: the history groups, then one level part per α (when
-    a time-domain mode runs), then the one spectral part (when the spectral mode runs), then
+    a time-domain mode runs), then the spectral parts (when the spectral mode runs), then
     (with ``analysis.influence`` and the history mode) one influence part per uncertain input:
     the history searches of every output with that input fixed at its peak, at the α-levels
     whose box is not a single point (where the width is 0 there is nothing to share)."""
@@ -69,18 +78,51 @@ def plan_parts(spec: Spec) -> list[Part]:
 
 
 def _spectral_parts(spec: Spec, parts: list[Part]) -> list[Part]:
-    """``parts`` and, with the spectral mode, the spectral part (every output and α: the whole
-    frequency domain costs less than one history part's first generation)."""
+    """``parts`` and, with the spectral mode, the spectral parts: the outputs whose statistics
+    are bounded split into at most :data:`SPECTRAL_PARTS` groups of about as many targets (one
+    group, every output, when there is nothing uncertain to search), each group's searches at
+    every α in a part; the first part also folds the envelope pool. The bounds of a target do
+    not depend on the split: each search draws from its own stream (seed, output, side, α) and
+    every part evaluates the same vertices and Monte Carlo cross-check rows
+    (:mod:`app.analysis.spectral_merge` counts those once)."""
     if "spectral" in spec.analysis.modes:
-        parts.append(
-            Part(
-                kind="spectral",
-                index=len(parts),
-                outputs=list(spec.outputs),
-                alphas=list(spec.alpha_levels),
+        for k, group in enumerate(_spectral_groups(spec)):
+            parts.append(
+                Part(
+                    kind="spectral",
+                    index=len(parts),
+                    outputs=group,
+                    alphas=list(spec.alpha_levels),
+                    pool=k == 0,
+                )
             )
-        )
     return _influence_parts(spec, parts)
+
+
+def _spectral_groups(spec: Spec) -> list[list[str]]:
+    """The outputs of each spectral part: the outputs with statistics to bound, heaviest first
+    into the group with the fewest targets so far (ties: the first group), each group in the
+    spec's output order. One group of every output when nothing is uncertain or there are
+    fewer than two such outputs."""
+    wanted = {o: s for o, s in spec.spectral_targets().items() if s}
+    n = min(SPECTRAL_PARTS, len(wanted)) if spec.uncertain_parameters() else 1
+    if n <= 1:
+        return [list(spec.outputs)]
+    order = list(spec.outputs)
+    groups: list[list[str]] = [[] for _ in range(n)]
+    load = [0] * n
+    for o in sorted(wanted, key=lambda o: (-len(wanted[o]), order.index(o))):
+        g = min(range(n), key=lambda k: (load[k], k))
+        groups[g].append(o)
+        load[g] += len(wanted[o])
+    return [sorted(g, key=order.index) for g in groups]
+
+
+def spectral_part_targets(spec: Spec, part: Part) -> list[str]:
+    """The ``output.statistic`` targets a spectral part bounds, in the spec's order (that of
+    :meth:`Spec.spectral_targets`)."""
+    mine = set(part.outputs)
+    return [f"{o}.{s}" for o, stats in spec.spectral_targets().items() if o in mine for s in stats]
 
 
 def _influence_parts(spec: Spec, parts: list[Part]) -> list[Part]:

@@ -6,14 +6,16 @@ from __future__ import annotations
 import functools
 import importlib
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Literal
 
+from app.analysis.forked import ForkedPart, can_fork, frozen_heap
 from app.analysis.limits import finish_analysis
-from app.analysis.part_results import AnyPartResult
+from app.analysis.part_results import AnyPartResult, SpectralPartResult
 from app.analysis.parts import run_part, run_part_from_json
 from app.analysis.plan import Part, ProgressCallback, plan_parts
 from app.analysis.processes import run_parts_in_processes
+from app.analysis.spectral_part import fold_points
 from app.analysis.threaded import run_parts_in_threads
 from app.contract.results import AnalysisResult
 from app.contract.spec import Spec
@@ -50,6 +52,11 @@ def run_analysis(
     needs and those named in ``prefetch`` (e.g. the caller's report renderer), while the other
     threads finish their parts: the imports (pure Python, holding the GIL) overlap the
     simulations (which release it) instead of following them.
+
+    With threads, the spectral parts after the first (whose searches hold the GIL: threads do
+    not run them side by side) each run in a child forked before any part starts
+    (:mod:`app.analysis.forked`, where ``fork`` exists); a thread of its own waits for each and
+    relays its progress, so the ``workers`` threads are left to the parts of this process.
     """
     start = time.perf_counter()
     parts = plan_parts(spec)
@@ -76,29 +83,7 @@ def run_analysis(
     elif threaded:
         # parts in parallel each simulate in one thread; a lone part keeps every kernel thread
         kernel_threads = None if len(parts) == 1 else 1
-
-        def job(
-            part: Part,
-        ) -> Callable[[ProgressCallback, Callable[[], bool]], AnyPartResult]:
-            def fn(prog: ProgressCallback, stop: Callable[[], bool]) -> AnyPartResult:
-                return run_part(
-                    spec,
-                    part,
-                    progress=prog,
-                    should_stop=stop,
-                    threads=kernel_threads,
-                    encode=False,
-                )
-
-            return fn
-
-        results = run_parts_in_threads(
-            [job(p) for p in parts],
-            workers,
-            lambda f, s: report(_PARTS_SHARE * f, s),
-            should_stop,
-            background=[functools.partial(importlib.import_module, m) for m in modules],
-        )
+        results = _run_threaded(spec, parts, workers, kernel_threads, report, should_stop, modules)
     else:
         results = run_parts_in_processes(
             run_part_from_json,
@@ -118,3 +103,74 @@ def run_analysis(
     )
     report(1.0, "done")
     return result
+
+
+def _run_threaded(
+    spec: Spec,
+    parts: Sequence[Part],
+    workers: int,
+    kernel_threads: int | None,
+    report: ProgressCallback,
+    should_stop: Callable[[], bool] | None,
+    modules: Sequence[str],
+) -> list[AnyPartResult]:
+    """The parts in ``workers`` threads (the spectral parts after the first in forked
+    children, :func:`_fork_parts`), results in plan order."""
+    spectral = [p for p in parts if p.kind == "spectral"]
+    if len(spectral) < 2 or not can_fork():
+        return _run_threads(spec, parts, {}, workers, kernel_threads, report, should_stop, modules)
+    with frozen_heap():
+        # the child folds nothing (it would load the compiled fold, ~0.3 s): this process folds
+        # its points (fold_points) with the fold it loads for its own part anyway
+        forked = {p.index: ForkedPart(spec, p, fold=False) for p in spectral[1:]}
+        return _run_threads(
+            spec, parts, forked, workers, kernel_threads, report, should_stop, modules
+        )
+
+
+def _run_threads(
+    spec: Spec,
+    parts: Sequence[Part],
+    forked: Mapping[int, ForkedPart],
+    workers: int,
+    kernel_threads: int | None,
+    report: ProgressCallback,
+    should_stop: Callable[[], bool] | None,
+    modules: Sequence[str],
+) -> list[AnyPartResult]:
+    """:func:`_run_threaded` with the ``forked`` parts started."""
+
+    def job(
+        part: Part,
+    ) -> Callable[[ProgressCallback, Callable[[], bool]], AnyPartResult]:
+        child = forked.get(part.index)
+
+        def fn(prog: ProgressCallback, stop: Callable[[], bool]) -> AnyPartResult:
+            if child is not None:
+                doc = child.result(prog, stop)
+                return fold_points(spec, doc) if isinstance(doc, SpectralPartResult) else doc
+            return run_part(
+                spec,
+                part,
+                progress=prog,
+                should_stop=stop,
+                threads=kernel_threads,
+                encode=False,
+            )
+
+        return fn
+
+    # the forked parts' waiters first, each on a thread of its own
+    order = sorted(range(len(parts)), key=lambda k: parts[k].index not in forked)
+    try:
+        ordered = run_parts_in_threads(
+            [job(parts[k]) for k in order],
+            workers + len(forked),
+            lambda f, s: report(_PARTS_SHARE * f, s),
+            should_stop,
+            background=[functools.partial(importlib.import_module, m) for m in modules],
+        )
+    finally:
+        for child in forked.values():
+            child.close()
+    return [ordered[order.index(k)] for k in range(len(parts))]

@@ -1,15 +1,23 @@
-"""The spectral part's result into the result document: ``outputs[name].spectral``, ``.frf`` and
-``.psd`` (contract in :mod:`app.contract.results`)."""
+"""The spectral parts' results into the result document: ``outputs[name].spectral``, ``.frf`` and
+``.psd`` (contract in :mod:`app.contract.results`).
+
+A job's spectral parts (:func:`~app.analysis.plan.plan_parts`) bound disjoint targets, so their
+bounds are joined as they are, in the spec's target order. Their envelopes are min/max-merged:
+every part folded the points it evaluated, and the vertices and Monte Carlo rows that each part
+evaluates alike (:func:`~app.analysis.spectral_part.shared_rows`) change no extreme but are
+counted once. The result is the one a single part would give (``tests/test_spectral_analysis.py``
+compares them).
+"""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from app.analysis.part_results import SpectralEnvelopeDoc, SpectralPartResult
-from app.analysis.spectral_part import spectral_alias, spectral_road
+from app.analysis.spectral_part import shared_rows, spectral_alias, spectral_road
 from app.contract.catalog import OUTPUT_UNITS, statistic_unit
 from app.contract.results import (
     OutputResult,
@@ -22,18 +30,29 @@ from app.engine.propagate import renest
 from app.engine.quarter_car import OUTPUTS
 from app.engine.spectral import gain_squared, mode_estimates, road_psd
 
-__all__ = ["merge_spectral"]
+__all__ = ["merge_spectral", "spectral_evaluations"]
 
 _Pair = tuple[NDArray[np.float64], NDArray[np.float64]]
 
 
+def spectral_evaluations(spec: Spec, docs: Sequence[SpectralPartResult]) -> int:
+    """The model rows of the spectral parts ``docs`` (searches, cross-checks, pools), the rows
+    that every part evaluates alike counted once."""
+    total = sum(d.propagation.evaluations + d.pool_evaluations for d in docs)
+    return total - (len(docs) - 1) * sum(shared_rows(spec).values()) if docs else 0
+
+
 def merge_spectral(
-    spec: Spec, doc: SpectralPartResult, out_results: Mapping[str, OutputResult]
+    spec: Spec, docs: Sequence[SpectralPartResult], out_results: Mapping[str, OutputResult]
 ) -> int:
-    """Fill the spectral fields of ``out_results``; returns the bounds clamped by re-nesting
-    (0 when the part's propagation was already nested, which the engine guarantees)."""
+    """Fill the spectral fields of ``out_results`` from the spectral parts ``docs`` (in plan
+    order); returns the bounds clamped by re-nesting (0 when the parts' propagations were
+    already nested, which the engine guarantees)."""
     clamps = 0
-    for target, rows in doc.propagation.bounds.items():
+    found = {t: rows for d in docs for t, rows in d.propagation.bounds.items()}
+    order = [f"{o}.{s}" for o, stats in spec.spectral_targets().items() for s in stats]
+    for target in [*(t for t in order if t in found), *(t for t in found if t not in order)]:
+        rows = found[target]
         name, _, stat = target.partition(".")
         bounds = [
             SpectralBound(
@@ -43,14 +62,19 @@ def merge_spectral(
         ]
         clamps += renest(bounds)
         out_results[name].spectral.extend(bounds)
-    f = np.asarray(doc.frequency_hz)
-    alphas = sorted(doc.envelopes)
-    # nest across α: a narrower box's points lie in every wider box
+    f = np.asarray(docs[0].frequency_hz)
+    alphas = sorted(docs[0].envelopes)
+    shared = shared_rows(spec)
+    # join the parts, then nest across α: a narrower box's points lie in every wider box
     full: dict[float, _Env] = {}
     half: dict[float, _Env] = {}
     inner: tuple[_Env, _Env] | None = None
     for a in sorted(alphas, reverse=True):
-        fe, he = _Env.of(doc.envelopes[a], False), _Env.of(doc.envelopes[a], True)
+        fe, he = _Env.of(docs[0].envelopes[a], False), _Env.of(docs[0].envelopes[a], True)
+        for other in docs[1:]:
+            fe.merge(_Env.of(other.envelopes[a], False))
+            he.merge(_Env.of(other.envelopes[a], True))
+            fe.count += other.envelopes[a].count - shared[a]
         if inner is not None:
             fe.merge(inner[0])
             he.merge(inner[1])

@@ -1,7 +1,9 @@
 """The spectral part: bounds of the stationary-response statistics at every α, and the FRF and
 response-PSD envelopes (the frequency domain of :mod:`app.engine.spectral`).
 
-One part does it all (a spectral evaluation costs microseconds, not a 10⁴-step simulation):
+A spectral part bounds the statistics of its outputs (:func:`~app.analysis.plan.plan_parts`
+splits the outputs between :data:`~app.analysis.plan.SPECTRAL_PARTS` parts) and folds every point
+it evaluates into the FRF/PSD envelopes of all outputs:
 
 * Bounds: :func:`~app.engine.propagate.propagate` on the batched model
   ``batch -> {f"{output}.{statistic}": values}`` of
@@ -34,15 +36,24 @@ from app.analysis.history_part import _crisp_propagation, propagate_doc
 from app.analysis.level_part import _pool_points
 from app.analysis.part_results import (
     EncodedArray,
+    PropagationDoc,
     SpectralEnvelopeDoc,
     SpectralPartResult,
 )
-from app.analysis.plan import Part
+from app.analysis.plan import Part, spectral_part_targets
 from app.contract.spec import Iso8608RoadSpec, Spec
 from app.engine.spectral import SpectralRoad, road_psd, spectral_statistics
 from app.engine.spectral_envelope import GainEnvelope
 
-__all__ = ["FRF_POINTS", "frf_grid", "run_spectral_part", "spectral_road", "spectral_values"]
+__all__ = [
+    "FRF_POINTS",
+    "fold_points",
+    "frf_grid",
+    "run_spectral_part",
+    "shared_rows",
+    "spectral_road",
+    "spectral_values",
+]
 
 FRF_POINTS = 256
 """Frequencies of the FRF/PSD envelope grid (log-spaced over the temporal band)."""
@@ -131,68 +142,124 @@ class _Folder:
                 self._tasks.task_done()
 
 
-def _targets(spec: Spec) -> list[str]:
-    return [f"{o}.{s}" for o, stats in spec.spectral_targets().items() for s in stats]
+def shared_rows(spec: Spec) -> dict[float, int]:
+    """Per α, the model rows that every spectral part of ``spec`` evaluates alike: the box
+    vertices and the Monte Carlo cross-check samples of a level whose box is not a point (the
+    engine's cross-checks, :mod:`app.engine.propagate`), the one point of a point box. A part's
+    searches start from these, so each part evaluates them; the merge counts them once."""
+    inputs = spec.uncertain_parameters()
+    out: dict[float, int] = {}
+    for a in spec.alpha_levels:
+        d = sum(1 for fz in inputs.values() if fz.cut(a)[0] < fz.cut(a)[1])
+        out[float(a)] = 1 if d == 0 else 2**d + spec.monte_carlo.samples
+    return out
 
 
-def run_spectral_part(ctx: PartContext, part: Part, run: PartRun) -> SpectralPartResult:
+def run_spectral_part(
+    ctx: PartContext, part: Part, run: PartRun, *, fold: bool = True
+) -> SpectralPartResult:
     """Bound the spectral statistics at every α and collect the FRF/PSD envelopes (always
     encoded: ``run.threads`` and ``run.encode`` do not apply). The envelope folds run in a
-    thread of their own (:class:`_Folder`)."""
-    road = spectral_road(ctx.spec)
+    thread of their own (:class:`_Folder`).
+
+    ``fold=False`` (a part without the pool only) folds nothing: the result has no envelopes but
+    the points evaluated at each α (``points``), for :func:`fold_points` to fold where the
+    compiled fold is loaded already (a part run in a forked child saves its ~0.3 s start-up)."""
     f = frf_grid(ctx.spec)
     levels: dict[float, GainEnvelope] = {}
+    if not fold:
+        if part.pool:
+            raise ValueError("a spectral part with the envelope pool folds its points")
+        rows: dict[float, list[NDArray[np.float64]]] = {}
 
-    def fold(values: Mapping[str, NDArray[np.float64]], env: GainEnvelope) -> None:
-        road_cols = np.stack([values[k] for k in _ROAD_KEYS], axis=1)
-        if np.all(road_cols[:, 1:] == road_cols[0, 1:]):
-            # G_xi is proportional to G0 when n0, w and v are fixed: its extremes are the rows of
-            # the smallest and the largest G0
-            g0 = road_cols[:, 0]
-            uniq = road_cols[[int(np.argmin(g0)), int(np.argmax(g0))]]
-        else:
-            uniq = np.unique(road_cols, axis=0)
-        g = road_psd({k: uniq[:, j] for j, k in enumerate(_ROAD_KEYS)}, road, f)
-        env.add(values, g)
+        def keep(key: float, batch: Mapping[str, NDArray[np.float64]], _: object) -> None:
+            size = len(next(iter(batch.values()))) if batch else 1
+            cols = [np.asarray(batch[n], dtype=np.float64) for n in ctx.names]
+            rows.setdefault(key, []).append(np.stack(cols, axis=1) if cols else np.empty((size, 0)))
+
+        prop = _search(ctx, part, run, keep)
+        return SpectralPartResult(
+            index=part.index,
+            propagation=prop,
+            frequency_hz=f.tolist(),
+            points={a: EncodedArray.of(np.concatenate(r)) for a, r in rows.items()},
+        )
 
     folder = _Folder()
     try:
-        return _run(ctx, part, run, fold, folder, levels, f)
+
+        def submit(
+            key: float, _: Mapping[str, NDArray[np.float64]], values: Mapping[str, Any]
+        ) -> None:
+            if key not in levels:
+                levels[key] = GainEnvelope(f)
+            folder.submit(functools.partial(_fold, ctx.spec, f, values, levels[key]))
+
+        prop = _search(ctx, part, run, submit)
+        return _with_pool(ctx, part, run, prop, folder, levels, f)
     finally:
         folder.close()
 
 
-def _run(
+def fold_points(spec: Spec, doc: SpectralPartResult) -> SpectralPartResult:
+    """``doc`` of a part run with ``fold=False``, its ``points`` folded into the envelopes it
+    would have had (bitwise: an envelope is a per-frequency min/max and its count the number of
+    points, whatever the batches)."""
+    if not doc.points:
+        return doc
+    f = np.asarray(doc.frequency_hz)
+    names = list(spec.uncertain_parameters())
+    levels: dict[float, GainEnvelope] = {}
+    for a, enc in doc.points.items():
+        X = enc.array()
+        env = levels[a] = GainEnvelope(f)
+        for start in range(0, X.shape[0], _POOL_CHUNK):
+            chunk = X[start : start + _POOL_CHUNK]
+            batch = {n: np.ascontiguousarray(chunk[:, j]) for j, n in enumerate(names)}
+            _fold(spec, f, spectral_values(spec, batch), env)
+    for a in spec.alpha_levels:
+        levels.setdefault(float(a), GainEnvelope(f))
+    envelopes = {a: _envelope_doc(env, env) for a, env in levels.items()}
+    return doc.model_copy(update={"envelopes": envelopes, "points": {}})
+
+
+def _fold(
+    spec: Spec, f: NDArray[np.float64], values: Mapping[str, NDArray[np.float64]], env: GainEnvelope
+) -> None:
+    """Fold one batch (every parameter, ``(B,)`` each) into ``env``."""
+    road_cols = np.stack([values[k] for k in _ROAD_KEYS], axis=1)
+    if np.all(road_cols[:, 1:] == road_cols[0, 1:]):
+        # G_xi is proportional to G0 when n0, w and v are fixed: its extremes are the rows of
+        # the smallest and the largest G0
+        g0 = road_cols[:, 0]
+        uniq = road_cols[[int(np.argmin(g0)), int(np.argmax(g0))]]
+    else:
+        uniq = np.unique(road_cols, axis=0)
+    g = road_psd({k: uniq[:, j] for j, k in enumerate(_ROAD_KEYS)}, spectral_road(spec), f)
+    env.add(values, g)
+
+
+def _search(
     ctx: PartContext,
     part: Part,
     run: PartRun,
-    fold: Callable[[Mapping[str, NDArray[np.float64]], GainEnvelope], None],
-    folder: _Folder,
-    levels: dict[float, GainEnvelope],
-    f: NDArray[np.float64],
-) -> SpectralPartResult:
-    """:func:`run_spectral_part` with its folds run by ``folder``."""
+    evaluated: Callable[[float, Mapping[str, NDArray[np.float64]], Mapping[str, Any]], None],
+) -> PropagationDoc:
+    """The bounds of the part's targets at every α; every batch the model evaluates goes to
+    ``evaluated(alpha, batch, values)`` (``values``: every parameter, :func:`spectral_values`)."""
     spec = ctx.spec
     report, should_stop = run.report, run.should_stop
     road = spectral_road(spec)
     points = spec.analysis.spectral_settings().points
-    wanted = spec.spectral_targets()
-    outputs = [o for o, s in wanted.items() if s]
-    engine_outputs = sorted({spectral_alias(o) for o in outputs})
-    targets = _targets(spec)
-    d = len(ctx.names)
+    targets = spectral_part_targets(spec, part)
+    engine_outputs = sorted({spectral_alias(t.split(".")[0]) for t in targets})
+    statistics = sorted({t.split(".")[1] for t in targets})
     current: list[float] = [1.0]
 
     def model(batch: Mapping[str, NDArray[np.float64]]) -> dict[str, Any]:
         values = spectral_values(spec, batch)
-        key = current[0]
-        if key not in levels:
-            levels[key] = GainEnvelope(f)
-        env = levels[key]
-        folder.submit(functools.partial(fold, values, env))
-        stats = spectral_statistics(
-            values, road, engine_outputs, sorted({t.split(".")[1] for t in targets}), points
-        )
+        evaluated(current[0], batch, values)
+        stats = spectral_statistics(values, road, engine_outputs, statistics, points)
         return {t: stats[spectral_alias(o)][s] for t in targets for o, s in [t.split(".")]}
 
     def on_level(alpha: float) -> None:
@@ -200,26 +267,40 @@ def _run(
 
     if not ctx.inputs:
         checker(should_stop)()
-        values = model({})
-        prop = _crisp_propagation(values, targets, spec.alpha_levels)
+        return _crisp_propagation(model({}), targets, spec.alpha_levels)
+    return propagate_doc(
+        ctx,
+        model,
+        BoundQuery.of(ctx, targets),
+        cross_checks=True,
+        progress=lambda p: report(0.9 * p.fraction, f"spectral: {p.stage}"),
+        should_stop=should_stop,
+        on_level=on_level,
+    )
+
+
+def _with_pool(
+    ctx: PartContext,
+    part: Part,
+    run: PartRun,
+    prop: PropagationDoc,
+    folder: _Folder,
+    levels: dict[float, GainEnvelope],
+    f: NDArray[np.float64],
+) -> SpectralPartResult:
+    """The part's result: the envelopes of ``levels`` (its searches' points, folded by
+    ``folder``) and, in the part that has it, the Sobol pool per α (first half, then the second
+    half)."""
+    spec = ctx.spec
+    d = len(ctx.names)
+    if not ctx.inputs:
         folder.drain()
         for a in spec.alpha_levels:
             levels.setdefault(float(a), levels[1.0].copy())
-    else:
-        prop = propagate_doc(
-            ctx,
-            model,
-            BoundQuery.of(ctx, targets),
-            cross_checks=True,
-            progress=lambda p: report(0.9 * p.fraction, f"spectral: {p.stage}"),
-            should_stop=should_stop,
-            on_level=on_level,
-        )
-    # the Sobol pool per α (first half, then the second half)
-    half_pool = spec.analysis.envelope_pool
+    half_pool = spec.analysis.envelope_pool if part.pool else 0
     halves: dict[float, GainEnvelope] = {}
     pool_evals = 0
-    check = checker(should_stop)
+    check = checker(run.should_stop)
     for a in sorted(spec.alpha_levels):
         env = levels.setdefault(float(a), GainEnvelope(f))
         pool = (
@@ -235,29 +316,29 @@ def _run(
                 check()
                 chunk = pts[start : start + _POOL_CHUNK]
                 values = spectral_values(spec, ctx.batch(chunk))
-                folder.submit(functools.partial(fold, values, env))
+                folder.submit(functools.partial(_fold, spec, f, values, env))
                 pool_evals += chunk.shape[0]
         done = (sorted(spec.alpha_levels).index(a) + 1) / len(spec.alpha_levels)
-        report(0.9 + 0.1 * done, f"spectral: FRF envelope pool at alpha {a:g}")
+        run.report(0.9 + 0.1 * done, f"spectral: FRF envelope pool at alpha {a:g}")
     folder.drain()
-    envelopes = {
-        a: SpectralEnvelopeDoc(
-            lower=EncodedArray.of(env.lower),
-            upper=EncodedArray.of(env.upper),
-            road_lower=EncodedArray.of(env.road_lower),
-            road_upper=EncodedArray.of(env.road_upper),
-            count=env.count,
-            half_lower=EncodedArray.of(halves[a].lower),
-            half_upper=EncodedArray.of(halves[a].upper),
-            half_road_lower=EncodedArray.of(halves[a].road_lower),
-            half_road_upper=EncodedArray.of(halves[a].road_upper),
-        )
-        for a, env in levels.items()
-    }
     return SpectralPartResult(
         index=part.index,
         propagation=prop,
         frequency_hz=f.tolist(),
-        envelopes=envelopes,
+        envelopes={a: _envelope_doc(env, halves[a]) for a, env in levels.items()},
         pool_evaluations=pool_evals,
+    )
+
+
+def _envelope_doc(env: GainEnvelope, half: GainEnvelope) -> SpectralEnvelopeDoc:
+    return SpectralEnvelopeDoc(
+        lower=EncodedArray.of(env.lower),
+        upper=EncodedArray.of(env.upper),
+        road_lower=EncodedArray.of(env.road_lower),
+        road_upper=EncodedArray.of(env.road_upper),
+        count=env.count,
+        half_lower=EncodedArray.of(half.lower),
+        half_upper=EncodedArray.of(half.upper),
+        half_road_lower=EncodedArray.of(half.road_lower),
+        half_road_upper=EncodedArray.of(half.road_upper),
     )

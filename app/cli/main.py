@@ -318,11 +318,9 @@ class RunProgress:
             self.bar.close()
 
 
-_REPORT_MODULE = "app.rendering.report"
-
-
 def cmd_run(args: argparse.Namespace) -> int:
     from app.analysis import run_analysis
+    from app.cli.report_writer import REPORT_MODULE, ReportWriter
     from app.contract.plausibility import plausibility_messages
 
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
@@ -334,28 +332,31 @@ def cmd_run(args: argparse.Namespace) -> int:
     early = plausibility_messages(spec)
     print_warnings(early)
     out = output_folder(args.out)
-    bar = RunProgress(disable=args.quiet)
-    if workers > 1:
-        kind = "processes" if args.parallelism == "processes" else "threads"
-        bar.stage(f"starting {workers} worker {kind}")
+    result_path = out / "result.json"
+    report_path = out / "report.html"
+    # with workers, a forked renderer imports the report's modules (Plotly: ~0.3 s) while the
+    # analysis runs; else a part thread with no part left imports them
+    report = ReportWriter.start(report_path, workers)
     try:
-        # the report's modules (Plotly: ~0.3 s) are imported by a part thread with no part left
-        result = run_analysis(
-            spec,
-            progress=bar,
-            workers=workers,
-            parallelism=args.parallelism,
-            prefetch=(_REPORT_MODULE,),
-        )
-        from app.rendering.report import write_report
-
-        result_path = out / "result.json"
-        report_path = out / "report.html"
-        bar.stage(f"writing {result_path.name} and {report_path.name}")
-        result_path.write_text(result.model_dump_json(), encoding="utf-8")
-        write_report(result, report_path, workers=workers)
+        bar = RunProgress(disable=args.quiet)
+        if workers > 1:
+            kind = "processes" if args.parallelism == "processes" else "threads"
+            bar.stage(f"starting {workers} worker {kind}")
+        try:
+            result = run_analysis(
+                spec,
+                progress=bar,
+                workers=workers,
+                parallelism=args.parallelism,
+                prefetch=() if report.forked else (REPORT_MODULE,),
+            )
+            bar.stage(f"writing {result_path.name} and {report_path.name}")
+            result_path.write_text(result.model_dump_json(), encoding="utf-8")
+            report.write(result)
+        finally:
+            bar.close()
     finally:
-        bar.close()
+        report.close()
     for name, res in result.outputs.items():
         for b in res.history:
             print(f"{name:14s} alpha {b.alpha:4.2f}  [{b.lower:+.5g}, {b.upper:+.5g}] {res.unit}")
