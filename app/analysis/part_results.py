@@ -204,8 +204,9 @@ class SpectralEnvelopeDoc(_Doc):
 
 
 class SpectralPartResult(_Doc):
-    """The spectral part: the bounds of every ``output.statistic`` target at every α (with the
-    engine's cross-checks), the envelope grid and the FRF-gain envelopes per α."""
+    """A spectral part: the bounds of its ``output.statistic`` targets at every α (with the
+    engine's cross-checks), the envelope grid and the FRF-gain envelopes per α of the points it
+    evaluated (with the pool in the part that has it)."""
 
     kind: Literal["spectral"] = "spectral"
     index: int

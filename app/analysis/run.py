@@ -115,7 +115,7 @@ def _run_threaded(
     modules: Sequence[str],
 ) -> list[AnyPartResult]:
     """The parts in ``workers`` threads (the spectral parts after the first in forked
-    children, :func:`_fork_parts`), results in plan order."""
+    children, :class:`~app.analysis.forked.ForkedPart`), results in plan order."""
     spectral = [p for p in parts if p.kind == "spectral"]
     if len(spectral) < 2 or not can_fork():
         return _run_threads(spec, parts, {}, workers, kernel_threads, report, should_stop, modules)

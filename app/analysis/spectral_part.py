@@ -1,4 +1,4 @@
-"""The spectral part: bounds of the stationary-response statistics at every α, and the FRF and
+"""The spectral parts: bounds of the stationary-response statistics at every α, and the FRF and
 response-PSD envelopes (the frequency domain of :mod:`app.engine.spectral`).
 
 A spectral part bounds the statistics of its outputs (:func:`~app.analysis.plan.plan_parts`

@@ -37,12 +37,14 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from app.cli.common import one_line_errors
 from app.engine.threads import thread_env
 from app.priority import NICE_ENV, lower_priority, priority_target
-from app.settings import Settings, get_settings
+
+if TYPE_CHECKING:  # the settings (pydantic-settings, ~30 ms) are imported by the commands
+    from app.settings import Settings
 
 __all__ = [
     "PASSWORD_FILE",
@@ -139,6 +141,8 @@ def worker_argv(
 
 
 def cmd_worker(args: argparse.Namespace) -> int:
+    from app.settings import get_settings
+
     settings = get_settings()
     url = settings.resolved_redis_url()
     if not settings.redis_url:
@@ -372,6 +376,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from app.api import create_app
+    from app.settings import get_settings
 
     settings = get_settings()
     if args.data_dir:

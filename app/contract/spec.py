@@ -1189,9 +1189,10 @@ def _limits_cost(spec: Spec, d: int, wide: int, searched: int, generations: int)
 
 
 def _spectral_cost(spec: Spec, d: int, wide: int, vertices: int, generations: int) -> int:
-    """Spectral evaluations of the spectral part: per wide α-level the bound searches of every
+    """Spectral evaluations of the spectral parts: per wide α-level the bound searches of every
     (output, statistic) target, the vertices and Monte Carlo cross-checks and twice the FRF
-    envelope pool; a point box costs one evaluation."""
+    envelope pool; a point box costs one evaluation (the cross-checks every part repeats count
+    once, as in the result)."""
     targets = sum(len(v) for v in spec.spectral_targets().values())
     if not targets:
         return 0
