@@ -9,12 +9,13 @@ start-up and re-import as with ``spawn``), runs :func:`~app.analysis.parts.run_p
 the part's result (always serializable: a spectral part's envelopes are encoded) and its
 progress back through a pipe.
 
-Forking is safe here because it happens before the run starts any thread of its own (the
-parts' threads, the envelope folds, numba's and BLAS's pools are started after, or only in the
-parent) and the child runs only the part and leaves by ``os._exit``. Where ``fork`` is not
-available, :func:`can_fork` is false and the caller runs the part in a thread as before. The
-result is bitwise that of the part run in this process: the child computes the same thing from
-the same spec, with BLAS held at one thread as the part threads are.
+The fork happens before the run starts any thread of its own (the parts' threads, the envelope
+folds and the pools of numba and BLAS start after it, in the parent only), so no lock of the
+run's is held in the child; the caller's own threads (a progress bar's) are not in the child and
+the part uses none of their locks; the child leaves by ``os._exit`` (no clean-up of what it
+shares with the parent). Off Linux :func:`can_fork` is false and the caller runs the part in a
+thread as before. The result is bitwise that of the part run in this process: the child computes
+the same thing from the same spec, with BLAS held at one thread as the part threads are.
 """
 
 from __future__ import annotations
@@ -42,8 +43,9 @@ _PROGRESS_EVERY_S = 0.1
 
 
 def can_fork() -> bool:
-    """Whether parts can run in forked children here (POSIX with the ``fork`` start method)."""
-    return "fork" in mp.get_all_start_methods()
+    """Whether parts can run in forked children here: on Linux (elsewhere a forked child may not
+    use the system's BLAS/LAPACK that its parent loaded, as on macOS, or there is no fork)."""
+    return sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()
 
 
 @contextlib.contextmanager
