@@ -13,6 +13,7 @@ import pytest
 
 from app.cli import main
 from app.contract.presets import load_preset, preset_text
+from app.contract.results import AnalysisResult
 from tests.factories import quick_spec, write_spec
 
 
@@ -289,3 +290,68 @@ def test_run_prints_warnings_on_stderr_and_in_result_json(tmp_path: Path) -> Non
     result = json.loads((out / "result.json").read_text())
     assert any("model.m1 = 311500 kg" in w for w in result["warnings"])
     assert "warning: " not in proc.stdout
+
+
+# --------------------------------------------------------------------------- the forked renderer
+
+
+@pytest.fixture(scope="module")
+def spectral_result() -> AnalysisResult:
+    from app.analysis import run_analysis
+    from app.contract.spec import parse_spec
+
+    data = load_preset("paper-spectral")
+    data["optimizer"].update(points=8, max_iterations=10)
+    data["analysis"]["envelope_pool"] = 64
+    data["monte_carlo"]["samples"] = 50
+    return run_analysis(parse_spec(data))
+
+
+def test_the_forked_renderer_writes_the_in_process_report(
+    tmp_path: Path, spectral_result: AnalysisResult
+) -> None:
+    from app.cli.report_writer import ReportWriter
+    from app.rendering.report import write_report
+
+    here = write_report(spectral_result, tmp_path / "here.html", workers=2)
+    writer = ReportWriter.start(tmp_path / "forked.html", 2)
+    try:
+        assert writer.forked
+        writer.write(spectral_result)
+        assert not writer.forked  # the renderer has been waited for
+    finally:
+        writer.close()
+    assert (tmp_path / "forked.html").read_bytes() == here.read_bytes()
+    one = ReportWriter.start(tmp_path / "one.html", 1)  # one worker: no renderer process
+    assert not one.forked
+    one.write(spectral_result)
+    assert (tmp_path / "one.html").read_bytes() == here.read_bytes()
+
+
+def test_a_lost_renderer_leaves_the_report_to_this_process(
+    tmp_path: Path, spectral_result: AnalysisResult
+) -> None:
+    import os
+    import signal
+
+    from app.cli.report_writer import ReportWriter
+
+    writer = ReportWriter.start(tmp_path / "r.html", 2)
+    pid = writer._pid
+    assert pid is not None
+    os.kill(pid, signal.SIGKILL)
+    try:
+        writer.write(spectral_result)
+    finally:
+        writer.close()
+    assert "<html" in (tmp_path / "r.html").read_text(encoding="utf-8").lower()
+    with pytest.raises(ChildProcessError):  # reaped: no zombie left
+        os.waitpid(pid, 0)
+    # an analysis that fails: the renderer that waits is ended and reaped
+    idle = ReportWriter.start(tmp_path / "never.html", 2)
+    pid = idle._pid
+    assert pid is not None
+    idle.close()
+    with pytest.raises(ChildProcessError):
+        os.waitpid(pid, 0)
+    assert not (tmp_path / "never.html").exists()
