@@ -204,8 +204,9 @@ class SpectralEnvelopeDoc(_Doc):
 
 
 class SpectralPartResult(_Doc):
-    """The spectral part: the bounds of every ``output.statistic`` target at every α (with the
-    engine's cross-checks), the envelope grid and the FRF-gain envelopes per α."""
+    """A spectral part: the bounds of its ``output.statistic`` targets at every α (with the
+    engine's cross-checks), the envelope grid and the FRF-gain envelopes per α of the points it
+    evaluated (with the pool in the part that has it)."""
 
     kind: Literal["spectral"] = "spectral"
     index: int
@@ -213,6 +214,10 @@ class SpectralPartResult(_Doc):
     frequency_hz: list[float]
     envelopes: dict[float, SpectralEnvelopeDoc] = Field(default_factory=dict)
     pool_evaluations: int = 0
+    points: dict[float, EncodedArray] = Field(default_factory=dict)
+    """A part run without folding (``run_spectral_part(..., fold=False)``): the points it
+    evaluated per α, ``(B, n_inputs)``, instead of ``envelopes``
+    (:func:`~app.analysis.spectral_part.fold_points` folds them)."""
 
 
 AnyPartResult = HistoryPartResult | LevelPartResult | InfluencePartResult | SpectralPartResult
