@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.analysis.part_results import EncodedArray, EnvelopeDoc
+from app.engine.extremes import fold_extremes
 from app.engine.simulate import SimulationResult
 
 __all__ = ["LevelEnvelope"]
@@ -68,7 +69,7 @@ class LevelEnvelope:
             raise ValueError("the simulation was run without envelope=True")
         offset = self._append(np.array(points, dtype=np.float64))
         for i, name in enumerate(outputs):
-            self._update(i, emin[name], emax[name], amin[name] + offset, amax[name] + offset)
+            self._update(i, emin[name], emax[name], amin[name], amax[name], offset)
         self.count += points.shape[0]
 
     def _update(
@@ -78,13 +79,20 @@ class LevelEnvelope:
         hi: NDArray[np.float64],
         lo_idx: NDArray[np.int64],
         hi_idx: NDArray[np.int64],
+        offset: int,
     ) -> None:
-        m = lo < self.lower[i]
-        self.lower[i, m] = lo[m]
-        self.lower_idx[i, m] = lo_idx[m]
-        m = hi > self.upper[i]
-        self.upper[i, m] = hi[m]
-        self.upper_idx[i, m] = hi_idx[m]
+        """Output ``i``'s extremes widened by a batch's (its rows numbered from ``offset``)."""
+        fold_extremes(
+            self.lower[i],
+            self.lower_idx[i],
+            self.upper[i],
+            self.upper_idx[i],
+            lo,
+            hi,
+            lo_idx,
+            hi_idx,
+            offset,
+        )
 
     def merge(self, other: LevelEnvelope) -> None:
         offset = self._append(other.table())
@@ -93,8 +101,9 @@ class LevelEnvelope:
                 i,
                 other.lower[i],
                 other.upper[i],
-                other.lower_idx[i] + offset,
-                other.upper_idx[i] + offset,
+                other.lower_idx[i],
+                other.upper_idx[i],
+                offset,
             )
         self.count += other.count
 
