@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.analysis.part_results import EncodedArray, EnvelopeDoc
-from app.engine.extremes import fold_extremes
+from app.engine.extremes import Extremes, fold_extremes
 from app.engine.simulate import SimulationResult
 
 __all__ = ["LevelEnvelope"]
@@ -69,42 +69,19 @@ class LevelEnvelope:
             raise ValueError("the simulation was run without envelope=True")
         offset = self._append(np.array(points, dtype=np.float64))
         for i, name in enumerate(outputs):
-            self._update(i, emin[name], emax[name], amin[name], amax[name], offset)
+            self._update(i, (emin[name], amin[name], emax[name], amax[name]), offset)
         self.count += points.shape[0]
 
-    def _update(
-        self,
-        i: int,
-        lo: NDArray[np.float64],
-        hi: NDArray[np.float64],
-        lo_idx: NDArray[np.int64],
-        hi_idx: NDArray[np.int64],
-        offset: int,
-    ) -> None:
+    def _update(self, i: int, batch: Extremes, offset: int) -> None:
         """Output ``i``'s extremes widened by a batch's (its rows numbered from ``offset``)."""
-        fold_extremes(
-            self.lower[i],
-            self.lower_idx[i],
-            self.upper[i],
-            self.upper_idx[i],
-            lo,
-            hi,
-            lo_idx,
-            hi_idx,
-            offset,
-        )
+        running = (self.lower[i], self.lower_idx[i], self.upper[i], self.upper_idx[i])
+        fold_extremes(running, batch, offset)
 
     def merge(self, other: LevelEnvelope) -> None:
         offset = self._append(other.table())
         for i in range(self.lower.shape[0]):
-            self._update(
-                i,
-                other.lower[i],
-                other.upper[i],
-                other.lower_idx[i],
-                other.upper_idx[i],
-                offset,
-            )
+            batch = (other.lower[i], other.lower_idx[i], other.upper[i], other.upper_idx[i])
+            self._update(i, batch, offset)
         self.count += other.count
 
     def copy(self) -> LevelEnvelope:

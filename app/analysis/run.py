@@ -3,10 +3,11 @@ merge."""
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from typing import Literal
 
 from app.analysis.forked import ForkedPart, can_fork, frozen_heap
@@ -117,60 +118,45 @@ def _run_threaded(
     """The parts in ``workers`` threads (the spectral parts after the first in forked
     children, :class:`~app.analysis.forked.ForkedPart`), results in plan order."""
     spectral = [p for p in parts if p.kind == "spectral"]
-    if len(spectral) < 2 or not can_fork():
-        return _run_threads(spec, parts, {}, workers, kernel_threads, report, should_stop, modules)
-    with frozen_heap():
-        # the child folds nothing (it would load the compiled fold, ~0.3 s): this process folds
-        # its points (fold_points) with the fold it loads for its own part anyway
-        forked = {p.index: ForkedPart(spec, p, fold=False) for p in spectral[1:]}
-        return _run_threads(
-            spec, parts, forked, workers, kernel_threads, report, should_stop, modules
-        )
+    with contextlib.ExitStack() as stack:
+        forked: dict[int, ForkedPart] = {}
+        if len(spectral) >= 2 and can_fork():
+            stack.enter_context(frozen_heap())
+            # the child folds nothing (it would load the compiled fold, ~0.3 s): this process
+            # folds its points (fold_points) with the fold it loads for its own part anyway
+            forked = {p.index: ForkedPart(spec, p, fold=False) for p in spectral[1:]}
 
+        def job(
+            part: Part,
+        ) -> Callable[[ProgressCallback, Callable[[], bool]], AnyPartResult]:
+            child = forked.get(part.index)
 
-def _run_threads(
-    spec: Spec,
-    parts: Sequence[Part],
-    forked: Mapping[int, ForkedPart],
-    workers: int,
-    kernel_threads: int | None,
-    report: ProgressCallback,
-    should_stop: Callable[[], bool] | None,
-    modules: Sequence[str],
-) -> list[AnyPartResult]:
-    """:func:`_run_threaded` with the ``forked`` parts started."""
+            def fn(prog: ProgressCallback, stop: Callable[[], bool]) -> AnyPartResult:
+                if child is not None:
+                    doc = child.result(prog, stop)
+                    return fold_points(spec, doc) if isinstance(doc, SpectralPartResult) else doc
+                return run_part(
+                    spec,
+                    part,
+                    progress=prog,
+                    should_stop=stop,
+                    threads=kernel_threads,
+                    encode=False,
+                )
 
-    def job(
-        part: Part,
-    ) -> Callable[[ProgressCallback, Callable[[], bool]], AnyPartResult]:
-        child = forked.get(part.index)
+            return fn
 
-        def fn(prog: ProgressCallback, stop: Callable[[], bool]) -> AnyPartResult:
-            if child is not None:
-                doc = child.result(prog, stop)
-                return fold_points(spec, doc) if isinstance(doc, SpectralPartResult) else doc
-            return run_part(
-                spec,
-                part,
-                progress=prog,
-                should_stop=stop,
-                threads=kernel_threads,
-                encode=False,
+        # the forked parts' waiters first, each on a thread of its own
+        order = sorted(range(len(parts)), key=lambda k: parts[k].index not in forked)
+        try:
+            ordered = run_parts_in_threads(
+                [job(parts[k]) for k in order],
+                workers + len(forked),
+                lambda f, s: report(_PARTS_SHARE * f, s),
+                should_stop,
+                background=[functools.partial(importlib.import_module, m) for m in modules],
             )
-
-        return fn
-
-    # the forked parts' waiters first, each on a thread of its own
-    order = sorted(range(len(parts)), key=lambda k: parts[k].index not in forked)
-    try:
-        ordered = run_parts_in_threads(
-            [job(parts[k]) for k in order],
-            workers + len(forked),
-            lambda f, s: report(_PARTS_SHARE * f, s),
-            should_stop,
-            background=[functools.partial(importlib.import_module, m) for m in modules],
-        )
-    finally:
-        for child in forked.values():
-            child.close()
-    return [ordered[order.index(k)] for k in range(len(parts))]
+        finally:
+            for child in forked.values():
+                child.close()
+        return [ordered[order.index(k)] for k in range(len(parts))]

@@ -14,24 +14,18 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["fold_extremes"]
+__all__ = ["Extremes", "fold_extremes"]
+
+Extremes = tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64], NDArray[np.int64]]
+"""Per-sample ``(minimum, row attaining it, maximum, row attaining it)``, each of length ``N``."""
 
 
 @njit(cache=True, nogil=True)
-def fold_extremes(
-    lower: NDArray[np.float64],
-    lower_idx: NDArray[np.int64],
-    upper: NDArray[np.float64],
-    upper_idx: NDArray[np.int64],
-    lo: NDArray[np.float64],
-    hi: NDArray[np.float64],
-    lo_idx: NDArray[np.int64],
-    hi_idx: NDArray[np.int64],
-    offset: int,
-) -> None:  # pragma: no cover - compiled
-    """Fold one batch's per-sample minima ``lo`` (attained by rows ``lo_idx``) and maxima ``hi``
-    (rows ``hi_idx``) into the running ``lower``/``upper`` and their row indices, the batch's
-    rows numbered from ``offset``; every array of the same length ``N``."""
+def fold_extremes(running: Extremes, batch: Extremes, offset: int) -> None:  # pragma: no cover
+    """Fold one batch's extremes (its rows numbered from ``offset``) into the ``running`` ones,
+    in place."""
+    lower, lower_idx, upper, upper_idx = running
+    lo, lo_idx, hi, hi_idx = batch
     for k in range(lower.shape[0]):
         if lo[k] < lower[k]:
             lower[k] = lo[k]
