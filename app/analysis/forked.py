@@ -25,14 +25,14 @@ import gc
 import multiprocessing as mp
 import os
 import sys
-import time
 from collections.abc import Callable, Iterator
 from multiprocessing.connection import Connection
 
 from app.analysis.part_results import AnyPartResult
-from app.analysis.plan import Part, ProgressCallback
+from app.analysis.plan import Part, ProgressCallback, throttled
 from app.contract.spec import Spec
 from app.engine.propagate import Cancelled
+from app.engine.threads import single_blas_thread
 
 __all__ = ["ForkedPart", "can_fork", "frozen_heap"]
 
@@ -129,20 +129,20 @@ def _child(spec: Spec, part: Part, fold: bool, conn: Connection) -> None:
     ``("error", exc)``, leave without the interpreter's teardown."""
     code = 0
     try:
-        from threadpoolctl import threadpool_limits
-
         from app.analysis.parts import run_part
 
-        last = [0.0]
+        def send(fraction: float, stage: str) -> None:
+            conn.send(("progress", (fraction, stage)))
 
-        def progress(fraction: float, stage: str) -> None:
-            now = time.monotonic()
-            if fraction >= 1.0 or now - last[0] >= _PROGRESS_EVERY_S:
-                last[0] = now
-                conn.send(("progress", (fraction, stage)))
-
-        with threadpool_limits(limits=1, user_api="blas"):
-            doc = run_part(spec, part, progress=progress, threads=1, encode=True, fold=fold)
+        with single_blas_thread():
+            doc = run_part(
+                spec,
+                part,
+                progress=throttled(send, _PROGRESS_EVERY_S),
+                threads=1,
+                encode=True,
+                fold=fold,
+            )
         conn.send(("result", doc))
     except BaseException as exc:  # handed to the parent
         code = 1

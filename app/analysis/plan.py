@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import Literal
 
@@ -18,6 +19,21 @@ two parts use two processes; see :mod:`app.analysis.run`)."""
 
 ProgressCallback = Callable[[float, str], None]
 """``progress(fraction in [0, 1], stage text)``."""
+
+
+def throttled(report: ProgressCallback, every_s: float = 0.1) -> ProgressCallback:
+    """``report``, called at most once every ``every_s`` seconds and always at the end (a
+    fraction of 1): for a progress that crosses a process boundary on every call, which a
+    part's per-model-call progress must not."""
+    last = [0.0]
+
+    def progress(fraction: float, stage: str) -> None:
+        now = time.monotonic()
+        if fraction >= 1.0 or now - last[0] >= every_s:
+            last[0] = now
+            report(fraction, stage)
+
+    return progress
 
 
 class Part(BaseModel):

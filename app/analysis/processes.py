@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import queue
-import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any, TypeVar
 
+from app.analysis.plan import throttled
 from app.engine.propagate import Cancelled
 from app.engine.threads import limit_threads
 
@@ -40,16 +40,14 @@ def _init(q: Any) -> None:
 def _run(
     fn: PartFunction[T], spec_json: dict[str, Any], part_json: dict[str, Any], index: int
 ) -> T:
-    last = [-1.0, 0.0]  # fraction and time of the last report sent
-
-    def progress(fraction: float, stage: str) -> None:
-        # Every put is a round trip to the manager process: send at most every 0.1 s (and the
-        # end), not after every model call.
-        now = time.monotonic()
-        if _progress_queue is not None and (fraction >= 1.0 or now - last[1] >= _PROGRESS_EVERY_S):
-            last[0], last[1] = fraction, now
-            _progress_queue.put((index, fraction, stage))
-
+    queue_ = _progress_queue
+    # Every put is a round trip to the manager process: at most every 0.1 s (and the end), not
+    # after every model call.
+    progress: Callable[[float, str], None] = (
+        (lambda f, s: None)
+        if queue_ is None
+        else throttled(lambda f, s: queue_.put((index, f, s)), _PROGRESS_EVERY_S)
+    )
     return fn(spec_json, part_json, progress)
 
 

@@ -15,13 +15,14 @@ fails to deliver, the report is written here.
 from __future__ import annotations
 
 import contextlib
-import gc
 import os
 import pickle
 import sys
 import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+from app.analysis.forked import frozen_heap
 
 if TYPE_CHECKING:
     from app.contract.results import AnalysisResult
@@ -41,7 +42,7 @@ class ReportWriter:
         self._pid: int | None = None
         self._send: int | None = None  # the result goes to the renderer through this fd
         self._status: int | None = None  # and its status comes back through this one
-        self._unfreeze = False  # whether close() gives the heap back to the collector
+        self._frozen = contextlib.ExitStack()  # the heap's freeze, until close()
 
     @property
     def forked(self) -> bool:
@@ -63,8 +64,7 @@ class ReportWriter:
         status_r, status_w = os.pipe()
         # the heap as it is now out of the garbage collector's scans, in the renderer for good:
         # a collection would write to every object and so copy the memory shared with it
-        self._unfreeze = gc.get_freeze_count() == 0
-        gc.freeze()
+        self._frozen.enter_context(frozen_heap())
         pid = os.fork()
         if pid == 0:  # the renderer
             os.close(data_w)
@@ -107,9 +107,7 @@ class ReportWriter:
             with contextlib.suppress(OSError):
                 os.kill(self._pid, 9)
             self._reap()
-        if self._unfreeze:
-            gc.unfreeze()
-            self._unfreeze = False
+        self._frozen.close()
 
     def _reap(self) -> None:
         if self._pid is not None:

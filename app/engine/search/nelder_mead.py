@@ -28,9 +28,8 @@ __all__ = ["MESSAGES", "nelder_mead"]
 MESSAGES = {
     "success": "Optimization terminated successfully.",
     "maxfev": "Maximum number of function evaluations has been exceeded.",
-    "maxiter": "Maximum number of iterations has been exceeded.",
 }
-"""scipy's ``_status_message`` texts that Nelder–Mead can end with."""
+"""scipy's ``_status_message`` texts that Nelder–Mead can end with (``maxiter`` is not set)."""
 
 
 class _MaxFuncCallError(Exception):
@@ -61,7 +60,6 @@ def nelder_mead(
         raise ValueError("`initial_simplex` should be an array of shape (N+1,N)")
     n = sim.shape[1]
     maxfun = maxfev
-    maxiter: float = np.inf
 
     # reflect vertices above the upper bound into the interior, then clip
     msk = sim > upper_bound
@@ -92,8 +90,7 @@ def nelder_mead(
     fsim = np.take(fsim, ind, 0)
     sim = np.take(sim, ind, 0)
 
-    iterations = 1
-    while ncalls[0] < maxfun and iterations < maxiter:
+    while ncalls[0] < maxfun:
         try:
             if (
                 np.max(np.ravel(np.abs(sim[1:] - sim[0]))) <= xatol
@@ -146,15 +143,10 @@ def nelder_mead(
                         sim[j] = sim[0] + sigma * (sim[j] - sim[0])
                         sim[j] = np.clip(sim[j], lower_bound, upper_bound)
                         fsim[j] = yield from func(sim[j])
-            iterations += 1
         except _MaxFuncCallError:
             pass
         ind = np.argsort(fsim)
         sim = np.take(sim, ind, 0)
         fsim = np.take(fsim, ind, 0)
 
-    if ncalls[0] >= maxfun:
-        return MESSAGES["maxfev"]
-    if iterations >= maxiter:
-        return MESSAGES["maxiter"]
-    return MESSAGES["success"]
+    return MESSAGES["maxfev"] if ncalls[0] >= maxfun else MESSAGES["success"]
