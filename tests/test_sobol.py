@@ -23,6 +23,25 @@ def test_same_bits_as_scipy(d: int, seed: int, m: int) -> None:
     assert np.array_equal(ours.view(np.uint64), ref.view(np.uint64))
 
 
+@pytest.mark.parametrize("n", [2, 3, 10, 200])
+def test_the_design_search_draws_scipys_first_n_points(n: int) -> None:
+    """The ``sobol`` design method takes ``qmc.Sobol(...).random(n)``'s points from the
+    power-of-2 run holding them."""
+    import warnings
+
+    from app.engine.design import DesignSettings, OuterSearch
+
+    settings = DesignSettings(
+        names=("a", "b"), lower=(0.0, 1.0), upper=(2.0, 5.0), designs=n, method="sobol", seed=42
+    )
+    search = OuterSearch(settings)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # scipy: n not a power of 2
+        u = qmc.Sobol(2, scramble=True, seed=42).random(n)
+    ref = np.array([0.0, 1.0]) + u * np.array([2.0, 4.0])
+    assert np.array_equal(search._sobol.view(np.uint64), ref.view(np.uint64))
+
+
 def test_a_different_seed_gives_different_points() -> None:
     assert not np.array_equal(scrambled_sobol(3, 1, 4), scrambled_sobol(3, 2, 4))
 

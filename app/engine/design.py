@@ -32,7 +32,8 @@ Methods
   idling at a radius below the accuracy of the inner analysis. Angle π/2 and the paper's 10 %
   dispersion. It is the paper's own optimizer, so the design search and the bound searches are
   one family; it is a good local-global searcher on the smooth, few-variable design problems here.
-* ``"sobol"`` — scipy's scrambled Sobol sequence (:class:`scipy.stats.qmc.Sobol`, seeded), all
+* ``"sobol"`` — scipy's scrambled Sobol sequence (:class:`scipy.stats.qmc.Sobol`, seeded; the
+  points by :func:`~app.engine.sobol.scrambled_sobol`, bit for bit), all
   ``designs`` points drawn at once and served in batches of ``population``: space filling, no
   adaptation. Why this scipy method and not ``differential_evolution``: the inner analysis is
   the expensive part and the service evaluates a batch across workers between resumptions, so the
@@ -65,6 +66,7 @@ from numpy.typing import NDArray
 
 from app.engine.search.defaults import SpiralSettings
 from app.engine.search.spiral import SpiralProblem, SpiralSearch
+from app.engine.sobol import scrambled_sobol
 
 __all__ = [
     "CHEBYSHEV_WEIGHTS",
@@ -171,11 +173,10 @@ class OuterSearch:
         self._weights: list[tuple[float, ...]] = []
         self._norm: tuple[FloatArray, FloatArray] | None = None
         if settings.method == "sobol":
-            from scipy.stats import qmc
-
-            u = qmc.Sobol(len(settings.names), scramble=True, seed=settings.seed).random(
-                settings.designs
-            )
+            # the first ``designs`` points of qmc.Sobol(d, scramble=True, seed).random(designs),
+            # bit for bit: those of the power-of-2 run that holds them
+            m = max(0, (settings.designs - 1).bit_length())
+            u = scrambled_sobol(len(settings.names), settings.seed, m)[: settings.designs]
             self._sobol = self.lo + u * (self.hi - self.lo)
             return
         g = len(self.sizes)
