@@ -14,7 +14,7 @@ evaluated again (:mod:`app.design.flow`'s cache), so fewer than 200 inner analys
 Each run starts its own redis-server, ``n`` Celery workers of concurrency 1 (the integration
 tests' helpers, ``tests/integration/support.py``) and the live API; one small design job first
 warms every worker process (imports, numba), then the timed job: wall time from
-``POST /api/v1/analyses`` until the job reads ``succeeded`` (the designs, the best design's full
+``POST /api/v1/analyses`` until the job's ``finished_at`` (the designs, the best design's full
 analysis, its figures and report: what a user waits for). The best designs of both runs must be
 equal (determinism whatever the number of workers), or the benchmark fails.
 
@@ -33,6 +33,7 @@ import copy
 import os
 import tempfile
 import time
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
@@ -80,8 +81,12 @@ def bench_spec(designs: int, population: int = 10) -> dict[str, Any]:
 
 
 def _run_job(api: LiveAPI, spec: dict[str, Any], timeout: float = 900.0) -> tuple[float, Any]:
+    """(wall time in s from the POST until the job finished, by the job's own ``finished_at``;
+    its design section). The job is polled every 0.25 s (the dashboard polls every 0.6 s): a
+    tighter loop would take CPU from the workers on a machine with as many cores as workers,
+    and the finish time read from the job record does not depend on the polling."""
     with api.client() as http:
-        t0 = time.perf_counter()
+        t0 = time.time()
         r = http.post("/api/v1/analyses", json=spec)
         r.raise_for_status()
         jid = r.json()["id"]
@@ -92,10 +97,10 @@ def _run_job(api: LiveAPI, spec: dict[str, Any], timeout: float = 900.0) -> tupl
                 break
             if time.monotonic() > deadline:
                 raise RuntimeError(f"job {jid} not finished after {timeout:g} s")
-            time.sleep(0.02)
-        wall = time.perf_counter() - t0
+            time.sleep(0.25)
         if doc["status"] != "succeeded":
             raise RuntimeError(f"job {jid}: {doc['status']}: {doc.get('error')}")
+        wall = datetime.fromisoformat(doc["finished_at"]).timestamp() - t0
         result = http.get(f"/api/v1/analyses/{jid}/result").json()
         return wall, result["design"]
 

@@ -18,7 +18,7 @@ import scipy.linalg as sl
 from pydantic import ValidationError
 
 from app.contract.spec import Limits, Spec, estimate_cost, format_errors, parse_spec
-from app.design import design_section, evaluate_design, run_design
+from app.design import design_parts, design_section, evaluate_design, run_design
 from app.engine.design import (
     DesignSettings,
     Evaluation,
@@ -296,22 +296,40 @@ def test_repeated_designs_are_taken_from_the_cache(monkeypatch: pytest.MonkeyPat
 def test_replay_from_stored_parts_gives_the_local_run() -> None:
     """The service's way (each generation's fresh designs as parts, stored as JSON texts; the next
     generation rebuilt from them by :func:`replay_design`) gives exactly the local run's documents;
-    a missing part or a foreign design is refused."""
+    a replay that goes on generation by generation (:class:`DesignReplay`, a worker's memo) gives
+    the same state as a fresh one at every generation and reads each stored part once; a missing
+    part or a foreign design is refused."""
     import json
 
-    from app.design.flow import design_parts, fresh_rows, replay_design, run_design_part
+    from app.design.flow import (
+        DesignReplay,
+        design_parts,
+        fresh_rows,
+        replay_design,
+        run_design_part,
+    )
 
     doc, _ = _stroke_doc()
     spec = parse_spec(doc)
     _, local = run_design(spec)
     store: list[str | None] = []
+    read: list[int] = []
 
-    def fetch(count: int) -> list[str | None]:
-        return store[:count] + [None] * (count - len(store))
+    def fetch(start: int, stop: int) -> list[str | None]:
+        return [store[i] if i < len(store) else None for i in range(start, stop)]
 
+    def counted(start: int, stop: int) -> list[str | None]:
+        read.extend(range(start, stop))
+        return fetch(start, stop)
+
+    follower = DesignReplay(spec)
     generation = 0
     while True:
         first, X, docs, known = replay_design(spec, generation, fetch)
+        follower.advance(generation, counted)
+        f_first, f_X, f_docs, f_known = follower.state()
+        assert (f_first, f_docs, f_known) == (first, docs, known)
+        assert (f_X is None and X is None) or np.array_equal(f_X, X)
         assert first == len(store)
         if X is None:
             break
@@ -320,12 +338,15 @@ def test_replay_from_stored_parts_gives_the_local_run() -> None:
         generation += 1
     assert docs == local
     assert len(store) < len(local)  # the repeated designs made no parts
+    assert read == list(range(len(store)))  # the follower read each part once, in order
+    with pytest.raises(ValueError, match="past"):
+        follower.advance(1, fetch)  # behind the replay: a worker starts a fresh one instead
     with pytest.raises(RuntimeError, match="gave no result"):
-        replay_design(spec, 2, lambda n: [None] * n)
+        replay_design(spec, 2, lambda a, b: [None] * (b - a))
     forged = json.loads(store[0] or "[]")
     forged[0]["variables"]["model.c1"] += 1.0
     with pytest.raises(ValueError, match="not the ones"):
-        replay_design(spec, 1, lambda n: [json.dumps(forged), *store[1:n]])
+        replay_design(spec, 1, lambda a, b: [json.dumps(forged), *store[1:b]][a:b])
 
 
 def test_job_runner_generations_on_two_workers_give_the_local_run() -> None:
@@ -360,8 +381,32 @@ def test_job_runner_generations_on_two_workers_give_the_local_run() -> None:
     result = json.loads(store.get_artifact(job.id, "result") or "{}")
     assert result["design"] == design_section(spec, local)
     indices = [i for chunk in sent for i in chunk]
-    assert indices == list(range(len(indices)))
+    assert sorted(indices) == list(range(len(indices)))  # each part once, numbered globally
+    assert all(sorted(c) == list(range(min(c), max(c) + 1)) for c in sent)  # one generation each
     assert len(indices) == len({d["variables"]["model.c1"] for d in local}) < len(local)
+
+
+def test_dispatch_order_sends_the_costliest_predicted_designs_first() -> None:
+    """Longest-processing-time-first: a design next to an evaluated design that cost many model
+    evaluations (one beyond the constraint, whose possibility is searched) is sent before one
+    next to a cheap design; ties and an empty cache keep the parts' own order, and the order is
+    a permutation of the parts."""
+    from app.design.flow import design_key, dispatch_order
+
+    spec = parse_spec(design_doc())
+    lo, hi = spec.design.variables["model.c1"] if spec.design else (0.0, 1.0)
+    span = hi - lo
+    points = np.array([[lo + f * span] for f in (0.9, 0.11, 0.5, 0.89)])
+    parts = design_parts(spec, points, 7)
+    assert dispatch_order(spec, parts, {}) == parts
+    known = {
+        design_key([lo + 0.1 * span]): {"evaluations": 9000},  # beyond the constraint: costly
+        design_key([lo + 0.6 * span]): {"evaluations": 3000},
+        design_key([lo + 0.95 * span]): {"evaluations": 1000},
+    }
+    order = [p.index for p in dispatch_order(spec, parts, known)]
+    assert order == [8, 9, 7, 10]
+    assert sorted(order) == [p.index for p in parts]
 
 
 def _errors(doc: dict[str, Any]) -> list[dict[str, str]]:

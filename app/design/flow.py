@@ -41,11 +41,13 @@ from app.engine.design import (
 
 __all__ = [
     "DESIGN_CHUNK",
+    "DesignReplay",
     "best_spec",
     "design_key",
     "design_parts",
     "design_section",
     "design_settings",
+    "dispatch_order",
     "evaluation_of",
     "finish_design",
     "fresh_rows",
@@ -122,6 +124,35 @@ def design_parts(spec: Spec, points: NDArray[np.float64], first_index: int) -> l
     return parts
 
 
+def dispatch_order(
+    spec: Spec, parts: Sequence[Part], known: Mapping[DesignKey, Mapping[str, Any]]
+) -> list[Part]:
+    """``parts`` in the order to send them: the costliest first (longest-processing-time-first
+    list scheduling), so that a generation's last designs to start are cheap ones and the workers
+    finish it together. A design's cost is predicted as the ``evaluations`` of the evaluated
+    design nearest to it (in the variables scaled by their ranges): the inner analysis of a design
+    beyond a constraint's boundary also searches its possibility and costs several times more,
+    and neighbours share that. Without evaluated designs the order is the parts' own. The order
+    changes only when each part runs, never what it computes (a part is a pure function of spec
+    and its designs)."""
+    if not known or len(parts) < 2:
+        return list(parts)
+    s = design_settings(spec)
+    lo, span = np.array(s.lower), np.maximum(np.array(s.upper) - np.array(s.lower), 1e-300)
+    points = (np.array(list(known)) - lo) / span
+    cost = np.array([float(d.get("evaluations", 0)) for d in known.values()])
+
+    def predicted(part: Part) -> float:
+        total = 0.0
+        for design in part.designs:
+            x = (np.array([design[n] for n in s.names]) - lo) / span
+            total += cost[int(np.argmin(((points - x) ** 2).sum(axis=1)))]
+        return total
+
+    costs = [predicted(p) for p in parts]
+    return [parts[i] for i in sorted(range(len(parts)), key=lambda i: (-costs[i], i))]
+
+
 def run_design_part(
     spec: Spec, part: Part, progress: ProgressCallback | None = None
 ) -> list[dict[str, Any]]:
@@ -168,9 +199,15 @@ class _LocalPool:
             max_workers=workers, mp_context=ctx, initializer=_init, initargs=(None,)
         )
 
-    def map(self, spec_json: dict[str, Any], parts: Sequence[Part]) -> list[list[dict[str, Any]]]:
-        futures = [self.pool.submit(_run_json, spec_json, p.model_dump(mode="json")) for p in parts]
-        return [f.result() for f in futures]
+    def map(
+        self, spec_json: dict[str, Any], parts: Sequence[Part], order: Sequence[Part]
+    ) -> list[list[dict[str, Any]]]:
+        """The results of ``parts`` (in that order), submitted in the order ``order``."""
+        futures = {
+            p.index: self.pool.submit(_run_json, spec_json, p.model_dump(mode="json"))
+            for p in order
+        }
+        return [futures[p.index].result() for p in parts]
 
     def close(self) -> None:
         self.pool.shutdown(cancel_futures=True)
@@ -202,7 +239,7 @@ def run_design(
         if pool is None:
             results = [run_design_part(spec, p) for p in parts]
         else:
-            results = pool.map(spec_json, parts)
+            results = pool.map(spec_json, parts, dispatch_order(spec, parts, known))
         for doc in (doc for r in results for doc in r):
             known[doc_key(spec, doc)] = doc
         batch = [known[design_key(x)] for x in X]
@@ -217,44 +254,77 @@ def run_design(
     return outcome, docs
 
 
+PartFetch = Callable[[int, int], Sequence[str | None]]
+"""``fetch(start, stop)``: the stored texts of parts ``start..stop-1`` (None for a part without a
+result), a JSON list of design documents each."""
+
+
+class DesignReplay:
+    """A design run's state rebuilt from its stored part results, one generation at a time: the
+    outer search told every generation before :attr:`generation` and asked that one's points
+    (:attr:`points`, None past the budget), the documents in ask order, the cache, and the index
+    of that generation's first part. :meth:`advance` goes on from here, reading only the parts
+    of the generations it tells, so a process that follows a run generation by generation reads
+    each stored part once instead of all of them every generation. The same tells in the same
+    order as a fresh replay: the same state, bit for bit."""
+
+    def __init__(self, spec: Spec) -> None:
+        self.spec = spec
+        self.search = OuterSearch(design_settings(spec))
+        self.generation = 0
+        self.first = 0
+        self.docs: list[dict[str, Any]] = []
+        self.known: dict[DesignKey, dict[str, Any]] = {}
+        self.points: NDArray[np.float64] | None = self.search.ask()
+
+    def advance(self, generation: int, fetch: PartFetch) -> None:
+        """Tell the generations up to (not including) ``generation`` from their stored parts.
+        Raises RuntimeError for a missing part, ValueError if the stored designs are not the ones
+        this search asks or ``generation`` is past the budget, or is behind this replay."""
+        spec = self.spec
+        if generation < self.generation:
+            raise ValueError(f"replay is at generation {self.generation + 1}, past {generation}")
+        while self.generation < generation:
+            X = self.points
+            if X is None:
+                raise ValueError(f"design generation {self.generation + 1} is past the budget")
+            rows = fresh_rows(X, self.known)
+            n = len(design_parts(spec, X[rows], self.first))
+            chunk = list(fetch(self.first, self.first + n)) if n else []
+            missing = [self.first + i for i, t in enumerate(chunk) if t is None]
+            if missing:
+                raise RuntimeError(
+                    f"design part(s) {', '.join(str(i + 1) for i in missing)} gave no result"
+                )
+            stored = [d for t in chunk if t is not None for d in json.loads(t)]
+            if [doc_key(spec, d) for d in stored] != [design_key(X[i]) for i in rows]:
+                raise ValueError("the stored designs are not the ones this search asks")
+            for d in stored:
+                self.known[doc_key(spec, d)] = d
+            batch = [self.known[design_key(x)] for x in X]
+            self.search.tell([evaluation_of(spec, d) for d in batch])
+            self.docs.extend(batch)
+            self.first += n
+            self.generation += 1
+            self.points = self.search.ask()
+
+    def state(
+        self,
+    ) -> tuple[int, NDArray[np.float64] | None, list[dict[str, Any]], dict[DesignKey, Any]]:
+        """``(index of the generation's first part, its points or None, the documents so far,
+        the cache)``; the lists are copies, so a later :meth:`advance` does not change them."""
+        return self.first, self.points, list(self.docs), dict(self.known)
+
+
 def replay_design(
-    spec: Spec, generation: int, fetch: Callable[[int], Sequence[str | None]]
+    spec: Spec, generation: int, fetch: PartFetch
 ) -> tuple[int, NDArray[np.float64] | None, list[dict[str, Any]], dict[DesignKey, Any]]:
     """The state of a design run before ``generation`` from its stored part results:
     ``(index of the generation's first part, its points or None past the budget, the documents
-    of every earlier generation in ask order, the cache)``. ``fetch(count)`` returns the stored
-    texts of parts ``0..count-1`` (None for a part without a result), a JSON list of documents
-    each. Raises RuntimeError for a missing part, ValueError if the stored designs are not the
-    ones this search asks."""
-    search = OuterSearch(design_settings(spec))
-    known: dict[DesignKey, dict[str, Any]] = {}
-    docs: list[dict[str, Any]] = []
-    texts: list[str | None] = []
-    first = 0
-    for g in range(generation):
-        X = search.ask()
-        if X is None:
-            raise ValueError(f"design generation {g + 1} is past the budget")
-        rows = fresh_rows(X, known)
-        n = len(design_parts(spec, X[rows], first))
-        if len(texts) < first + n:
-            texts = list(fetch(first + n))
-        chunk = texts[first : first + n]
-        missing = [first + i for i, t in enumerate(chunk) if t is None]
-        if missing:
-            raise RuntimeError(
-                f"design part(s) {', '.join(str(i + 1) for i in missing)} gave no result"
-            )
-        stored = [d for t in chunk if t is not None for d in json.loads(t)]
-        if [doc_key(spec, d) for d in stored] != [design_key(X[i]) for i in rows]:
-            raise ValueError("the stored designs are not the ones this search asks")
-        for d in stored:
-            known[doc_key(spec, d)] = d
-        batch = [known[design_key(x)] for x in X]
-        search.tell([evaluation_of(spec, d) for d in batch])
-        docs.extend(batch)
-        first += n
-    return first, search.ask(), docs, known
+    of every earlier generation in ask order, the cache)``; see :class:`DesignReplay`."""
+    replay = DesignReplay(spec)
+    replay.advance(generation, fetch)
+    return replay.state()
 
 
 def best_spec(spec: Spec, docs: Sequence[dict[str, Any]]) -> Spec:

@@ -325,10 +325,10 @@ class MemoryJobStore:
         return True
 
     @_guarded
-    def part_results(self, job_id: str, count: int) -> list[str | None]:
+    def part_results(self, job_id: str, count: int, *, start: int = 0) -> list[str | None]:
         entry = self._jobs.get(job_id)
         parts = {} if entry is None else entry.parts
-        return [parts.get(i) for i in range(max(count, 0))]
+        return [parts.get(i) for i in range(max(start, 0), max(count, 0))]
 
     @_guarded
     def drop_part_results(self, job_id: str) -> None:

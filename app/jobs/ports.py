@@ -255,8 +255,8 @@ class JobStore(Protocol):
         """The JSON result of part ``index`` of a split job, kept until the merge (False:
         fenced out)."""
 
-    def part_results(self, job_id: str, count: int) -> list[str | None]:
-        """Parts ``0..count-1``'s results (``None`` where missing)."""
+    def part_results(self, job_id: str, count: int, *, start: int = 0) -> list[str | None]:
+        """Parts ``start..count-1``'s results (``None`` where missing)."""
 
     def drop_part_results(self, job_id: str) -> None: ...
 

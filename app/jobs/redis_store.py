@@ -749,10 +749,11 @@ class RedisJobStore:
         return self._put_fenced(key, job_id, "field", self.part_ttl_s, values, fence) > 0
 
     @_translate
-    def part_results(self, job_id: str, count: int) -> list[str | None]:
-        if count <= 0:
+    def part_results(self, job_id: str, count: int, *, start: int = 0) -> list[str | None]:
+        if count <= start:
             return []
-        values = self.client.hmget(self.key(job_id, ":parts"), [str(i) for i in range(count)])
+        fields = [str(i) for i in range(max(start, 0), count)]
+        values = self.client.hmget(self.key(job_id, ":parts"), fields)
         return [None if v is None else str(v) for v in values]
 
     @_translate

@@ -64,7 +64,8 @@ Dispatch = Callable[[str, int], None]
 
 DesignDispatch = Callable[[str, int, list[int]], None]
 """``dispatch_design(job_id, generation, part indices)``: run those ``design`` parts of the
-generation in parallel, then :meth:`JobRunner.design_step` for ``generation + 1``."""
+generation in parallel, then :meth:`JobRunner.design_step` for ``generation + 1``. The indices
+come in the order to start the parts (the costliest first), which the queue keeps."""
 
 SendMerge = Callable[[str], None]
 """``send_merge(job_id)``: queue the merge of a split job whose parts all have their result."""
@@ -178,7 +179,7 @@ class JobRunner:
     store_retry_s: float = 120.0
     lease_s: float | None = None
     debug_fault: str | None = None
-    _design_memo: tuple[tuple[str, int], Any] | None = field(default=None, init=False, repr=False)
+    _design_memo: tuple[str, Any] | None = field(default=None, init=False, repr=False)
 
     # ----------------------------------------------------------------- entry points
 
@@ -358,22 +359,21 @@ class JobRunner:
     ) -> tuple[int, Any, list[dict[str, Any]], dict[Any, Any]]:
         """(index of the generation's first part, its points or None, the stored documents of
         every earlier generation in ask order, the cache of evaluated designs): see
-        :func:`app.design.flow.replay_design`."""
-        from app.design.flow import replay_design
+        :class:`app.design.flow.DesignReplay`."""
+        from app.design.flow import DesignReplay
 
-        key = (job_id, generation)
-        if self._design_memo is not None and self._design_memo[0] == key:
-            return self._design_memo[1]
+        def fetch(start: int, stop: int) -> list[str | None]:
+            return self._retry(lambda: self.store.part_results(job_id, stop, start=start))
 
-        def fetch(count: int) -> list[str | None]:
-            return self._retry(lambda: self.store.part_results(job_id, count))
-
-        state = replay_design(spec, generation, fetch)
+        memo = self._design_memo
+        if memo is None or memo[0] != job_id or memo[1].generation > generation:
+            memo = (job_id, DesignReplay(spec))
         # The earlier generations' results are complete and final once a generation runs (its
-        # chord was sent after them), so this process's next part of the same generation
-        # reuses the replay instead of reading and replaying every earlier generation again.
-        self._design_memo = (key, state)
-        return state
+        # chord was sent after them), so this process goes on from its last replay of the job
+        # (the next generation's step or parts) and reads only the parts it has not read.
+        memo[1].advance(generation, fetch)
+        self._design_memo = memo
+        return memo[1].state()
 
     def _design_generation(
         self,
@@ -383,7 +383,13 @@ class JobRunner:
         dispatch_design: DesignDispatch | None,
         fence: Fence,
     ) -> str:
-        from app.design.flow import design_parts, finish_design, fresh_rows, run_design_analysis
+        from app.design.flow import (
+            design_parts,
+            dispatch_order,
+            finish_design,
+            fresh_rows,
+            run_design_analysis,
+        )
 
         if dispatch_design is None:  # no workers to spread over: the whole design here
             self._write(lambda: self.store.update(job_id, JobUpdate(parts=1), fence=fence))
@@ -406,7 +412,8 @@ class JobRunner:
             self._write(lambda: self.store.update(job_id, update, fence=fence))
             with contextlib.suppress(StoreUnavailableError):
                 self.store.report_progress(job_id, ProgressUpdate(0.9 * len(docs) / budget, stage))
-            dispatch_design(job_id, generation, [p.index for p in parts])
+            order = dispatch_order(spec, parts, known)  # the costliest first: see its docstring
+            dispatch_design(job_id, generation, [p.index for p in order])
             self._release(job_id, fence)
             return f"dispatched design generation {generation + 1}"
         job = self._retry(lambda: self.store.get(job_id))
