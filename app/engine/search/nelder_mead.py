@@ -36,6 +36,13 @@ class _MaxFuncCallError(Exception):
     """scipy's ``_MaxFuncCallError``: the ``maxfev`` budget is spent."""
 
 
+def _by_value(sim: FloatArray, fsim: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """scipy's sort of the simplex: the vertices and their values in increasing order of value
+    (``np.argsort``'s default kind, then ``np.take`` of each by the same indices)."""
+    ind = np.argsort(fsim)
+    return np.take(sim, ind, 0), np.take(fsim, ind, 0)
+
+
 def nelder_mead(
     initial_simplex: ArrayLike,
     lower: ArrayLike,
@@ -82,13 +89,9 @@ def nelder_mead(
             fsim[k] = yield from func(sim[k])
     except _MaxFuncCallError:
         pass
-    ind = np.argsort(fsim)
-    sim = np.take(sim, ind, 0)
-    fsim = np.take(fsim, ind, 0)
-
-    ind = np.argsort(fsim)
-    fsim = np.take(fsim, ind, 0)
-    sim = np.take(sim, ind, 0)
+    # twice, as scipy does (argsort's default kind is not stable: the second may reorder ties)
+    sim, fsim = _by_value(sim, fsim)
+    sim, fsim = _by_value(sim, fsim)
 
     while ncalls[0] < maxfun:
         try:
@@ -145,8 +148,6 @@ def nelder_mead(
                         fsim[j] = yield from func(sim[j])
         except _MaxFuncCallError:
             pass
-        ind = np.argsort(fsim)
-        sim = np.take(sim, ind, 0)
-        fsim = np.take(fsim, ind, 0)
+        sim, fsim = _by_value(sim, fsim)
 
     return MESSAGES["maxfev"] if ncalls[0] >= maxfun else MESSAGES["success"]
