@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from datetime import UTC, datetime
 from typing import Literal
 
@@ -67,6 +68,8 @@ class JobView(BaseModel):
 
     @classmethod
     def of(cls, job: Job, *, base: str, max_attempts: int, now: float) -> JobView:
+        """The job's fields as they are, but the status as its value, the progress clamped to
+        [0, 1] and the times as UTC datetimes; with the durations and the links derived."""
         started, finished = job.started_at, job.finished_at
         queued_s = None if started is None else max(started - job.created_at, 0.0)
         running_s = None
@@ -82,28 +85,20 @@ class JobView(BaseModel):
             )
         if job.status in ("queued", "running"):
             links["cancel"] = f"{base}/{job.id}/cancel"
-        return cls(
-            id=job.id,
-            name=job.name,
-            status=job.status.value,
-            progress=min(max(job.progress, 0.0), 1.0),
-            stage=job.stage,
-            attempts=job.attempts,
-            max_attempts=max_attempts,
-            created_at=datetime.fromtimestamp(job.created_at, tz=UTC),
-            started_at=_dt(started),
-            finished_at=_dt(finished),
-            updated_at=_dt(job.updated_at),
-            queued_s=queued_s,
-            running_s=running_s,
-            estimated_evaluations=job.estimated_evaluations,
-            evaluations=job.evaluations,
-            time_steps=job.time_steps,
-            parts=job.parts,
-            error=job.error,
-            cancel_requested=job.cancel_requested,
-            warnings=job.warnings,
-            links=links,
+        return cls.model_validate(
+            {
+                **dataclasses.asdict(job),
+                "status": job.status.value,
+                "progress": min(max(job.progress, 0.0), 1.0),
+                "max_attempts": max_attempts,
+                "created_at": datetime.fromtimestamp(job.created_at, tz=UTC),
+                "started_at": _dt(started),
+                "finished_at": _dt(finished),
+                "updated_at": _dt(job.updated_at),
+                "queued_s": queued_s,
+                "running_s": running_s,
+                "links": links,
+            }
         )
 
 
