@@ -67,18 +67,29 @@ class CLIRun:
             self.proc.communicate()
 
 
+SideBySide = tuple[dict[str, Any], dict[str, Any], list[tuple[float, str]], CLIRun]
+"""The submit response, the finished job, the (progress, stage) pairs seen, the CLI run."""
+
+
 @pytest.fixture
-def start_cli() -> Iterator[Callable[[dict[str, Any], Path], CLIRun]]:
-    """Start :class:`CLIRun` runs; any still running after the test (it failed) is killed."""
+def beside_cli(
+    service: Service, tmp_path: Path
+) -> Iterator[Callable[[dict[str, Any], float], SideBySide]]:
+    """Submit a spec and start :class:`CLIRun` on it at once (the two compute it side by side),
+    then poll the job until it finished (within ``timeout`` s) and assert that it succeeded; any
+    CLI run still running after the test (it failed) is killed."""
     runs: list[CLIRun] = []
 
-    def start(spec: dict[str, Any], folder: Path) -> CLIRun:
-        runs.append(CLIRun(spec, folder))
-        return runs[-1]
+    def run(spec: dict[str, Any], timeout: float) -> SideBySide:
+        submitted = service.submit(spec)
+        runs.append(CLIRun(spec, tmp_path / "cli"))
+        doc, seen = poll_progress(service, submitted["id"], timeout)
+        assert doc["status"] == "succeeded", doc
+        return submitted, doc, seen, runs[-1]
 
-    yield start
-    for run in runs:
-        run.stop()
+    yield run
+    for cli in runs:
+        cli.stop()
 
 
 def first_difference(a: Any, b: Any, path: str = "") -> str | None:
@@ -156,14 +167,10 @@ def check_artifacts(service: Service, job_id: str, doc: dict[str, Any]) -> None:
 
 
 def test_submit_poll_result_identical_to_cli(
-    service: Service, tmp_path: Path, start_cli: Callable[..., CLIRun]
+    service: Service, beside_cli: Callable[..., SideBySide]
 ) -> None:
-    spec = small_spec("identical")
-    job = service.submit(spec)
-    cli = start_cli(spec, tmp_path / "cli")
+    job, doc, seen, cli = beside_cli(small_spec("identical"), 90)
     assert job["status"] == "queued" and job["attempts"] == 0
-    doc, seen = poll_progress(service, job["id"], 90)
-    assert doc["status"] == "succeeded", doc
     assert doc["progress"] == 1.0 and doc["attempts"] == 1 and doc["parts"] == 1
     assert doc["running_s"] > 0 and doc["queued_s"] >= 0 and doc["evaluations"] > 0
     # progress moved while it ran, with a stage text
@@ -182,13 +189,9 @@ def test_submit_poll_result_identical_to_cli(
 
 
 def test_split_job_runs_as_parts_with_the_same_result(
-    service: Service, tmp_path: Path, start_cli: Callable[..., CLIRun]
+    service: Service, beside_cli: Callable[..., SideBySide]
 ) -> None:
-    spec = medium_spec("split")
-    job = service.submit(spec)
-    cli = start_cli(spec, tmp_path / "cli")
-    doc, seen = poll_progress(service, job["id"], 150)
-    assert doc["status"] == "succeeded", doc
+    job, doc, seen, cli = beside_cli(medium_spec("split"), 150)
     assert doc["parts"] > 1, "a job over the split threshold runs as parts"
     assert any(stage.startswith("part ") for _, stage in seen), seen
     result = service.http.get(f"/api/v1/analyses/{job['id']}/result").json()
@@ -265,7 +268,7 @@ def test_ready_and_catalog(service: Service) -> None:
 
 
 def test_split_job_with_limits_and_influence_matches_the_cli(
-    service: Service, tmp_path: Path, start_cli: Callable[..., CLIRun]
+    service: Service, beside_cli: Callable[..., SideBySide]
 ) -> None:
     """The service's merge task runs the same post-processing as the CLI: limits and influence."""
     spec = medium_spec("limits")
@@ -275,10 +278,7 @@ def test_split_job_with_limits_and_influence_matches_the_cli(
         {"name": "lift-off", "output": "contact_force", "statistic": "min", "lower": 0.0},
         {"name": "comfort", "output": "acceleration", "statistic": "rms", "upper": 1.0},
     ]
-    job = service.submit(spec)
-    cli = start_cli(spec, tmp_path / "cli")
-    doc, _ = poll_progress(service, job["id"], 300)
-    assert doc["status"] == "succeeded", doc
+    job, doc, _, cli = beside_cli(spec, 300)
     assert doc["parts"] > 1
     result = service.http.get(f"/api/v1/analyses/{job['id']}/result").json()
     assert [lim["name"] for lim in result["limits"]] == ["lift-off", "comfort"]
