@@ -262,7 +262,7 @@ def _reduce(
 
 
 @njit(inline="always")
-def _foh_row(
+def _foh(
     cf: NDArray[np.float64],
     i: int,
     j: int,
@@ -273,42 +273,12 @@ def _foh_row(
     u: float,
     un: float,
 ) -> float:  # pragma: no cover - compiled
-    """State ``i`` of lane ``j`` after the exact FOH step, from the packed ``ad`` row ``i`` and
-    ``g_now``/``g_next`` (:func:`pack_coefficients`), by :func:`_foh`."""
-    return _foh(
-        cf[4 * i, j],
-        cf[4 * i + 1, j],
-        cf[4 * i + 2, j],
-        cf[4 * i + 3, j],
-        cf[16 + i, j],
-        cf[20 + i, j],
-        x0,
-        x1,
-        x2,
-        x3,
-        u,
-        un,
-    )
-
-
-@njit(inline="always")
-def _foh(
-    a0: float,
-    a1: float,
-    a2: float,
-    a3: float,
-    g: float,
-    gn: float,
-    x0: float,
-    x1: float,
-    x2: float,
-    x3: float,
-    u: float,
-    un: float,
-) -> float:  # pragma: no cover - compiled
-    """One state after the exact FOH step: the ``ad`` row ``a0..a3`` times the state plus
-    ``g_now·u + g_next·un``, in the one order both kernels use (the state-dependent chain is
+    """State ``i`` of the variant in column ``j`` of the packed coefficients ``cf`` ``(27, ·)``
+    (:func:`pack_coefficients`) after the exact FOH step: the ``ad`` row ``i`` times the state
+    plus ``g_now·u + g_next·un``, in the one order both kernels use (the state-dependent chain is
     kept short: 3 dependent flops)."""
+    a0, a1, a2, a3 = cf[4 * i, j], cf[4 * i + 1, j], cf[4 * i + 2, j], cf[4 * i + 3, j]
+    g, gn = cf[16 + i, j], cf[20 + i, j]
     return (a0 * x0 + (a1 * x1 + (g * u + gn * un))) + (a2 * x2 + a3 * x3)
 
 
@@ -438,10 +408,10 @@ def _kernel(
                         Y[2, j] = ws
                         Y[3, j] = rh
                     # exact FOH step to t_{k+1} (value unused after the last sample)
-                    S[0, j] = _foh_row(cf, 0, j, x0, x1, x2, x3, u, un)
-                    S[1, j] = _foh_row(cf, 1, j, x0, x1, x2, x3, u, un)
-                    S[2, j] = _foh_row(cf, 2, j, x0, x1, x2, x3, u, un)
-                    S[3, j] = _foh_row(cf, 3, j, x0, x1, x2, x3, u, un)
+                    S[0, j] = _foh(cf, 0, j, x0, x1, x2, x3, u, un)
+                    S[1, j] = _foh(cf, 1, j, x0, x1, x2, x3, u, un)
+                    S[2, j] = _foh(cf, 2, j, x0, x1, x2, x3, u, un)
+                    S[3, j] = _foh(cf, 3, j, x0, x1, x2, x3, u, un)
                     U[j] = un
                 if need_y:
                     if do_hist:
@@ -528,11 +498,11 @@ def _kernel_single(
     """
     red_f, red_i, env_f, env_i, hist = out
     coef, row, scale, road = batch
+    cf = coef.T  # (27, B): variant b in column b, as the lane kernel holds its lanes
     B, N = _batch_dims(batch)
     if do_env:
         _env_start(env_f, env_i, 0, N)
     for b in range(B):
-        cf = coef[b]
         r = row[b]
         s = scale[b]
         u = s * road[r, 0]
@@ -547,7 +517,7 @@ def _kernel_single(
         in0 = in1 = in2 = in3 = 0
         for k in range(N):
             un = s * road[r, min(k + 1, N - 1)]
-            acc, tf, ws, rh = _outputs(cf[24], cf[25], cf[26], x0, x1, x2, x3, u)
+            acc, tf, ws, rh = _outputs(cf[24, b], cf[25, b], cf[26, b], x0, x1, x2, x3, u)
             mx0, ix0, mn0, in0, ss0 = _fold(mx0, ix0, mn0, in0, ss0, acc, k)
             mx1, ix1, mn1, in1, ss1 = _fold(mx1, ix1, mn1, in1, ss1, tf, k)
             mx2, ix2, mn2, in2, ss2 = _fold(mx2, ix2, mn2, in2, ss2, ws, k)
@@ -562,10 +532,10 @@ def _kernel_single(
                 _hist_store(hist, hist_slot, 1, b, k, tf)
                 _hist_store(hist, hist_slot, 2, b, k, ws)
                 _hist_store(hist, hist_slot, 3, b, k, rh)
-            y0 = _foh(cf[0], cf[1], cf[2], cf[3], cf[16], cf[20], x0, x1, x2, x3, u, un)
-            y1 = _foh(cf[4], cf[5], cf[6], cf[7], cf[17], cf[21], x0, x1, x2, x3, u, un)
-            y2 = _foh(cf[8], cf[9], cf[10], cf[11], cf[18], cf[22], x0, x1, x2, x3, u, un)
-            y3 = _foh(cf[12], cf[13], cf[14], cf[15], cf[19], cf[23], x0, x1, x2, x3, u, un)
+            y0 = _foh(cf, 0, b, x0, x1, x2, x3, u, un)
+            y1 = _foh(cf, 1, b, x0, x1, x2, x3, u, un)
+            y2 = _foh(cf, 2, b, x0, x1, x2, x3, u, un)
+            y3 = _foh(cf, 3, b, x0, x1, x2, x3, u, un)
             x0 = y0
             x1 = y1
             x2 = y2
