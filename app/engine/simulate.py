@@ -1070,46 +1070,28 @@ def simulate(
         if n_threads != previous:
             numba.set_num_threads(previous)
 
-    maximum: dict[str, NDArray[np.float64]] = {}
-    minimum: dict[str, NDArray[np.float64]] = {}
-    rms: dict[str, NDArray[np.float64]] = {}
-    argmax_time: dict[str, NDArray[np.intp]] = {}
-    argmin_time: dict[str, NDArray[np.intp]] = {}
-    env_max: dict[str, NDArray[np.float64]] = {}
-    env_min: dict[str, NDArray[np.float64]] = {}
-    env_amax: dict[str, NDArray[np.intp]] = {}
-    env_amin: dict[str, NDArray[np.intp]] = {}
+    # each output's index o in OUTPUTS: its maximum in row o of the kernels' results, its minimum
+    # in row 4 + o, its sum of squares in row 8 + o
+    at = {name: OUTPUTS.index(name) for name in names}
     if envelope:
         # part 0 holds the envelopes as contiguous rows: returned as views of it (copied once
         # when other parts' scratch rows share the buffer, so that they are not kept alive)
         ef = env_f[0] if n_parts == 1 else env_f[0].copy()
         ei = env_i[0].astype(np.intp, copy=n_parts > 1)
-    for name in names:
-        o = OUTPUTS.index(name)
-        maximum[name] = red_f[:, o].copy()
-        minimum[name] = red_f[:, 4 + o].copy()
-        rms[name] = np.sqrt(red_f[:, 8 + o] / N)
-        argmax_time[name] = red_i[:, o].astype(np.intp)
-        argmin_time[name] = red_i[:, 4 + o].astype(np.intp)
-        if envelope:
-            env_max[name] = ef[o]
-            env_min[name] = ef[4 + o]
-            env_amax[name] = ei[o]
-            env_amin[name] = ei[4 + o]
     return SimulationResult(
         outputs=names,
         n_variants=B,
         n_steps=N,
         dt=dt,
-        maximum=maximum,
-        minimum=minimum,
-        rms=rms,
-        argmax_time=argmax_time,
-        argmin_time=argmin_time,
+        maximum={n: red_f[:, o].copy() for n, o in at.items()},
+        minimum={n: red_f[:, 4 + o].copy() for n, o in at.items()},
+        rms={n: np.sqrt(red_f[:, 8 + o] / N) for n, o in at.items()},
+        argmax_time={n: red_i[:, o].astype(np.intp) for n, o in at.items()},
+        argmin_time={n: red_i[:, 4 + o].astype(np.intp) for n, o in at.items()},
         histories=({n: hist[s] for s, n in enumerate(names)} if histories else None),
-        envelope_max=env_max if envelope else None,
-        envelope_min=env_min if envelope else None,
-        envelope_argmax=env_amax if envelope else None,
-        envelope_argmin=env_amin if envelope else None,
+        envelope_max={n: ef[o] for n, o in at.items()} if envelope else None,
+        envelope_min={n: ef[4 + o] for n, o in at.items()} if envelope else None,
+        envelope_argmax={n: ei[o] for n, o in at.items()} if envelope else None,
+        envelope_argmin={n: ei[4 + o] for n, o in at.items()} if envelope else None,
         weighted_rms=({"acceleration": np.sqrt(wsum / N)} if weighted_rms else None),
     )
