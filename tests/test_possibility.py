@@ -152,9 +152,7 @@ def test_non_monotone_alpha_star_between_levels() -> None:
         exact.append(Cut(a, low, up))
     assert coarse[1].upper < exact[1].upper  # the vertex hull misses the interior maximum
     for search in SEARCHES:
-        ex = exceedance(
-            Limit(upper=-0.01), exact, _propagated_refiner(model, x, []), search=search
-        )
+        ex = exceedance(Limit(upper=-0.01), exact, _propagated_refiner(model, x, []), search=search)
         assert ex.possibility == pytest.approx(0.8, abs=1e-3)
     assert ex.scenario is not None and -((ex.scenario["x"] - 0.3) ** 2) > -0.01
 
