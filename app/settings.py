@@ -108,6 +108,11 @@ class Settings(BaseSettings):
         description="on SIGTERM/Ctrl-C, wait this long for tasks, then requeue them",
     )
     worker_nice: int = Field(default=10, ge=0, le=19, description="keeps the API responsive")
+    worker_warm_up: bool = Field(
+        default=True,
+        description="before the pool forks, run a tiny analysis and its figures in the worker's "
+        "main process, so every pool process starts warm (app/jobs/warmup.py)",
+    )
     worker_max_memory_kb: int | None = Field(
         default=None, ge=1, description="recycle a worker process above this resident memory"
     )

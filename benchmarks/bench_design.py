@@ -107,7 +107,9 @@ def _run_job(api: LiveAPI, spec: dict[str, Any], timeout: float = 900.0) -> tupl
 
 def measure(n_workers: int, designs: int, folder: Path) -> tuple[float, Any]:
     """Wall time of the design job on ``n_workers`` workers, and its design section."""
-    with local_service(folder / f"{n_workers}-workers", n_workers, f"bench-{n_workers}-") as svc:
+    with local_service(
+        folder / f"{n_workers}-workers", n_workers, f"bench-{n_workers}-", worker_warm_up=True
+    ) as svc:
         _run_job(svc.api, bench_spec(2 * n_workers, population=2 * n_workers))  # warm-up
         return _run_job(svc.api, bench_spec(designs))
 

@@ -43,6 +43,32 @@ def _start_reaper(sender: Any = None, **_: Any) -> None:
 _reaper: Any = None
 
 
+@signals.worker_init.connect
+def _warm_up(sender: Any = None, **_: Any) -> None:
+    """In the worker's main process, before the pool forks: :func:`app.jobs.warmup.warm_up`, so
+    that no pool process pays the imports, kernel loads and Plotly validators on its first job.
+    A failure leaves the worker starting cold. (Celery sets up its logging only after this
+    signal: the outcome is logged when the worker is ready.)"""
+    global _warm_up_outcome
+    if not get_settings().worker_warm_up:
+        return
+    from app.jobs.warmup import warm_up
+
+    try:
+        _warm_up_outcome = f"warmed up in {warm_up():.2f} s before forking the pool"
+    except Exception as exc:  # a warm-up must never keep a worker from starting
+        _warm_up_outcome = f"the warm-up failed ({exc!r}); the pool processes start cold"
+
+
+_warm_up_outcome: str | None = None
+
+
+@signals.worker_ready.connect
+def _report_warm_up(sender: Any = None, **_: Any) -> None:
+    if _warm_up_outcome is not None:
+        log.info("%s", _warm_up_outcome)
+
+
 @signals.worker_process_init.connect
 def _init_process(**_: Any) -> None:
     """In every pool process: lower the priority (the API stays responsive) and one thread."""

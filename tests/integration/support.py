@@ -191,6 +191,9 @@ def service_env(redis_url: str, **overrides: Any) -> dict[str, str]:
     # a worker stopped with a task still held (e.g. one whose pool process was killed) must not
     # hold the test for the default 10 s
     env["FUZZYRIDE_WORKER_SOFT_SHUTDOWN_S"] = "2"
+    # the warm-up (app/jobs/warmup.py) adds seconds to every worker start and the suite starts
+    # dozens; test_warmup.py and the worker test that asks for it (warm_up=True) cover it
+    env["FUZZYRIDE_WORKER_WARM_UP"] = "0"
     env["PYTHONUNBUFFERED"] = "1"
     for k, v in overrides.items():
         env[f"FUZZYRIDE_{k.upper()}"] = str(v)

@@ -150,7 +150,8 @@ def test_two_workers_give_the_same_best_design(
     start_worker: Callable[..., WorkerProcess],
     start_api: Callable[..., LiveAPI],
 ) -> None:
-    first = start_worker(own_redis.url, name="d1")
+    # the first worker as deployed (warmed up before its pool forks), the second as the suite's
+    first = start_worker(own_redis.url, name="d1", worker_warm_up=True)
     second = start_worker(own_redis.url, name="d2")
     api = start_api(own_redis.url)
     with api.client() as http:
@@ -160,9 +161,11 @@ def test_two_workers_give_the_same_best_design(
         doc, _ = watch(http, jid, 240)
         assert doc["status"] == "succeeded", (doc, first.tail(), second.tail())
         check_result(http, jid)
-    # both workers took design parts
+    # both workers took design parts; only the first warmed up
     for w in (first, second):
         assert "fuzzyride.run_design_part" in w.log.read_text(errors="replace"), w.tail()
+    assert "warmed up in" in first.log.read_text(errors="replace"), first.tail()
+    assert "warmed up in" not in second.log.read_text(errors="replace"), second.tail()
 
 
 def test_a_lost_worker_loses_no_design(

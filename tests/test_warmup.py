@@ -1,0 +1,88 @@
+"""The worker's warm-up (app/jobs/warmup.py): it runs the real analysis and rendering code, opens
+no connection and leaves no thread behind (it runs before the pool forks), and makes the first
+figures of a process cheaper than in a cold one (measured in fresh interpreters)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+from app.contract.spec import parse_spec
+from app.jobs.warmup import warm_up, warm_up_spec
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_warm_up_spec_is_a_valid_spectral_spec() -> None:
+    spec = parse_spec(warm_up_spec())
+    assert list(spec.analysis.modes) == ["spectral"]
+    assert spec.monte_carlo.samples == 0
+
+
+def test_warm_up_leaves_no_thread_and_no_socket() -> None:
+    import socket
+
+    made: list[object] = []
+    real = socket.socket.__init__
+
+    def counted(self: socket.socket, *a: object, **k: object) -> None:
+        made.append(self)
+        real(self, *a, **k)  # type: ignore[arg-type]
+
+    before = set(threading.enumerate())
+    socket.socket.__init__ = counted  # type: ignore[method-assign]
+    try:
+        seconds = warm_up()
+    finally:
+        socket.socket.__init__ = real  # type: ignore[method-assign]
+    assert seconds > 0
+    assert [t for t in threading.enumerate() if t not in before and t.is_alive()] == []
+    assert made == []
+
+
+_FIRST_FIGURES = """
+import json, sys
+from plotly.validator_cache import ValidatorCache
+from app.analysis import run_analysis
+from app.contract.spec import parse_spec
+from app.jobs.artifacts import build_figures_and_report
+from app.jobs.warmup import warm_up, warm_up_spec
+doc = warm_up_spec()
+doc["alpha_levels"] = [0.0, 0.5, 1.0]
+doc["optimizer"]["points"] = 6
+doc["outputs"] = ["acceleration", "tire_force"]
+if sys.argv[1] == "warm":
+    warm_up()
+before = len(ValidatorCache._cache)
+build_figures_and_report(run_analysis(parse_spec(doc), workers=1))
+print(json.dumps([before, len(ValidatorCache._cache)]))
+"""
+
+
+def test_the_warm_up_covers_what_a_later_job_s_figures_need() -> None:
+    """The point of the warm-up: Plotly creates a validator per figure property the first time a
+    process sets it, the cold cost of a process's first figures (on the 2-core machine 0.3-1 s
+    more than in a warm process). In a fresh interpreter, the figures and report of a different
+    spectral result (other α-levels and outputs) need almost no validator that :func:`warm_up`
+    did not already create; without the warm-up, all of them are new."""
+
+    def validators(mode: str) -> tuple[int, int]:
+        out = subprocess.run(
+            [sys.executable, "-c", _FIRST_FIGURES, mode],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=300,
+        )
+        before, after = json.loads(out.stdout.strip().splitlines()[-1])
+        return int(before), int(after)
+
+    cold_before, cold_after = validators("cold")
+    warm_before, warm_after = validators("warm")
+    assert cold_before < 0.1 * cold_after  # the cold process creates them while drawing
+    assert warm_before >= 0.9 * cold_after  # the warm-up created nearly all of them already
+    assert warm_after - warm_before <= 0.1 * cold_after
