@@ -352,9 +352,13 @@ def test_replay_from_stored_parts_gives_the_local_run() -> None:
 def test_job_runner_generations_on_two_workers_give_the_local_run() -> None:
     """The runner's design loop (chord callbacks and parts) on an in-memory store, the parts of
     each generation alternating between two runners (two worker processes, each with its own
-    replay memo): the same documents as the local run, one part per fresh design."""
+    replay memo): the same documents as the local run, one part per fresh design, then the best
+    design's full analysis in the parts its spec is planned in (numbered after the designs),
+    merged into exactly the local run's result."""
     import json
 
+    from app.analysis import plan_parts
+    from app.design.flow import best_spec, run_design_analysis
     from app.jobs.memory_store import MemoryJobStore, MemoryQueue
     from app.jobs.model import JobStatus
     from app.jobs.runner import JobRunner
@@ -363,16 +367,20 @@ def test_job_runner_generations_on_two_workers_give_the_local_run() -> None:
     doc, _ = _stroke_doc()
     spec = parse_spec(doc)
     _, local = run_design(spec)
+    n_final = len(plan_parts(best_spec(spec, local)))
+    assert n_final > 1  # the test's point: the best design's analysis is spread too
     store = MemoryJobStore()
     service = JobService(store, MemoryQueue(), limits=Limits.unbounded(), max_attempts=3)
     job, _ = service.submit(doc)
     workers = [JobRunner(store, progress_interval_s=0.0) for _ in range(2)]
     sent: list[list[int]] = []
+    finals: list[bool] = []
 
-    def dispatch(job_id: str, generation: int, indices: list[int]) -> None:
+    def dispatch(job_id: str, generation: int, indices: list[int], final: bool) -> None:
         sent.append(indices)
+        finals.append(final)
         for k, i in enumerate(indices):
-            assert workers[k % 2].run_design_part(job_id, generation, i) == "done"
+            assert workers[k % 2].run_design_part(job_id, generation, i, final) == "done"
         workers[len(sent) % 2].design_step(job_id, generation + 1, dispatch)
 
     assert workers[0].start(job.id, dispatch_design=dispatch).startswith("dispatched")
@@ -380,10 +388,17 @@ def test_job_runner_generations_on_two_workers_give_the_local_run() -> None:
     assert done is not None and done.status == JobStatus.SUCCEEDED
     result = json.loads(store.get_artifact(job.id, "result") or "{}")
     assert result["design"] == design_section(spec, local)
-    indices = [i for chunk in sent for i in chunk]
+    whole = run_design_analysis(spec).model_dump(mode="json")
+    assert {k: v for k, v in result.items() if k != "elapsed_s"} == {
+        k: v for k, v in whole.items() if k != "elapsed_s"
+    }
+    *generations, final = sent
+    indices = [i for chunk in generations for i in chunk]
     assert sorted(indices) == list(range(len(indices)))  # each part once, numbered globally
-    assert all(sorted(c) == list(range(min(c), max(c) + 1)) for c in sent)  # one generation each
+    assert all(sorted(c) == list(range(min(c), max(c) + 1)) for c in generations)
     assert len(indices) == len({d["variables"]["model.c1"] for d in local}) < len(local)
+    assert final == list(range(n_final))  # stored after the designs' parts
+    assert finals == [False] * len(generations) + [True]
 
 
 def test_dispatch_order_sends_the_costliest_predicted_designs_first() -> None:

@@ -77,8 +77,8 @@ def _send_merge(job_id: str) -> None:
     merge_job.apply_async((job_id,), ignore_result=True)
 
 
-def _dispatch_design(job_id: str, generation: int, indices: list[int]) -> None:
-    header = [run_design_part.s(job_id, generation, i) for i in indices]
+def _dispatch_design(job_id: str, generation: int, indices: list[int], final: bool) -> None:
+    header = [run_design_part.s(job_id, generation, i, final) for i in indices]
     chord(header)(design_step.s(job_id, generation + 1))
 
 
@@ -89,9 +89,10 @@ def run_job(job_id: str) -> str:
 
 
 @app.task(name=DESIGN_PART, base=JobTask)
-def run_design_part(job_id: str, generation: int, index: int) -> str:
-    """Run one design part (a chunk of one generation's designs); results to the job store."""
-    return _guarded(runner().run_design_part, job_id, generation, index)
+def run_design_part(job_id: str, generation: int, index: int, final: bool = False) -> str:
+    """Run one design part (a chunk of one generation's designs, or with ``final`` a part of the
+    best design's full analysis); results to the job store."""
+    return _guarded(runner().run_design_part, job_id, generation, index, final)
 
 
 @app.task(name=DESIGN_STEP, base=JobTask, ignore_result=True)

@@ -56,6 +56,7 @@ __all__ = [
     "run_design_analysis",
     "run_design_part",
     "run_design_part_from_json",
+    "with_design",
 ]
 
 DESIGN_CHUNK = 1
@@ -278,16 +279,18 @@ class DesignReplay:
         self.points: NDArray[np.float64] | None = self.search.ask()
 
     def advance(self, generation: int, fetch: PartFetch) -> None:
-        """Tell the generations up to (not including) ``generation`` from their stored parts.
-        Raises RuntimeError for a missing part, ValueError if the stored designs are not the ones
-        this search asks or ``generation`` is past the budget, or is behind this replay."""
+        """Tell the generations up to (not including) ``generation`` from their stored parts, or
+        all of them if the budget ends before (then :attr:`generation` stays below
+        ``generation`` and :attr:`points` is None). Raises RuntimeError for a missing part,
+        ValueError if the stored designs are not the ones this search asks or ``generation`` is
+        behind this replay."""
         spec = self.spec
         if generation < self.generation:
             raise ValueError(f"replay is at generation {self.generation + 1}, past {generation}")
         while self.generation < generation:
             X = self.points
             if X is None:
-                raise ValueError(f"design generation {self.generation + 1} is past the budget")
+                return
             rows = fresh_rows(X, self.known)
             n = len(design_parts(spec, X[rows], self.first))
             chunk = list(fetch(self.first, self.first + n)) if n else []
@@ -325,6 +328,19 @@ def replay_design(
     replay = DesignReplay(spec)
     replay.advance(generation, fetch)
     return replay.state()
+
+
+def with_design(spec: Spec, docs: Sequence[dict[str, Any]], result: Any, elapsed_s: float) -> Any:
+    """The full analysis ``result`` of the best design as the design run's result: the
+    ``design`` section of ``docs`` attached, the run's ``elapsed_s`` and its own spec (with the
+    design section)."""
+    return result.model_copy(
+        update={
+            "design": design_section(spec, docs),
+            "elapsed_s": elapsed_s,
+            "spec": spec.model_dump(mode="json"),
+        }
+    )
 
 
 def best_spec(spec: Spec, docs: Sequence[dict[str, Any]]) -> Spec:
@@ -385,11 +401,7 @@ def finish_design(
     result = run_analysis(
         best_spec(spec, docs), progress=progress, should_stop=should_stop, workers=workers
     )
-    section = design_section(spec, docs)
-    total = elapsed_s + time.perf_counter() - start
-    return result.model_copy(
-        update={"design": section, "elapsed_s": total, "spec": spec.model_dump(mode="json")}
-    )
+    return with_design(spec, docs, result, elapsed_s + time.perf_counter() - start)
 
 
 def run_design_analysis(

@@ -62,10 +62,12 @@ _NO_LIMITS = Limits.unbounded()
 Dispatch = Callable[[str, int], None]
 """``dispatch(job_id, n_parts)``: run parts ``0..n-1`` of the job in parallel, then merge."""
 
-DesignDispatch = Callable[[str, int, list[int]], None]
-"""``dispatch_design(job_id, generation, part indices)``: run those ``design`` parts of the
-generation in parallel, then :meth:`JobRunner.design_step` for ``generation + 1``. The indices
-come in the order to start the parts (the costliest first), which the queue keeps."""
+DesignDispatch = Callable[[str, int, list[int], bool], None]
+"""``dispatch_design(job_id, generation, part indices, final)``: run those ``design`` parts of the
+generation in parallel (:meth:`JobRunner.run_design_part`), then :meth:`JobRunner.design_step` for
+``generation + 1``. The indices come in the order to start the parts (the costliest first), which
+the queue keeps. ``final``: the parts are those of the best design's full analysis, numbered from
+0 (the budget is spent)."""
 
 SendMerge = Callable[[str], None]
 """``send_merge(job_id)``: queue the merge of a split job whose parts all have their result."""
@@ -319,7 +321,7 @@ class JobRunner:
         generations before ``generation``, send that generation's parts, or (budget spent) run
         the full analysis of the best design and finish the job."""
         job, spec, fence, outcome = self._begin(
-            job_id, f"design-step:{generation}", f"design generation {generation + 1}", lease=False
+            job_id, f"design-step:{generation}", "design: the outer search's next step", lease=False
         )
         if job is None or spec is None or fence is None:
             return outcome
@@ -328,27 +330,50 @@ class JobRunner:
         except Exception as exc:
             return self._failed(job_id, exc)
 
-    def run_design_part(self, job_id: str, generation: int, index: int) -> str:
-        """Run ``design`` part ``index`` (of ``generation``) and store its designs' documents.
-        The part's points are recomputed from the stored earlier generations: idempotent."""
-        job, spec, fence, outcome = self._begin(
-            job_id,
-            f"design:{index}",
-            f"design generation {generation + 1}: part {index + 1}",
-            lease=False,
-        )
+    def run_design_part(self, job_id: str, generation: int, index: int, final: bool = False) -> str:
+        """Run ``design`` part ``index`` (of ``generation``) and store its designs' documents;
+        ``final``: part ``index`` of the best design's full analysis (:meth:`_design_final`),
+        stored after the design parts. The part is recomputed from the stored earlier
+        generations: idempotent."""
+        if final:
+            slot, stage = f"design-final:{index}", f"best design: analysis part {index + 1}"
+        else:
+            slot, stage = f"design:{index}", f"design generation {generation + 1}: part {index + 1}"
+        job, spec, fence, outcome = self._begin(job_id, slot, stage, lease=False)
         if job is None or spec is None or fence is None:
             return outcome
         try:
-            from app.design.flow import design_parts, fresh_rows, run_design_part
+            from app.design.flow import best_spec, design_parts, fresh_rows, run_design_part
 
-            first, X, _, known = self._design_state(job_id, spec, generation)
-            if X is None:
-                raise RuntimeError(f"design generation {generation + 1} is past the budget")
-            fresh = X[fresh_rows(X, known)]
-            part = next(p for p in design_parts(spec, fresh, first) if p.index == index)
-            docs = run_design_part(spec, part)
-            text = json.dumps(docs)
+            first, X, docs, known = self._design_state(job_id, spec, generation)
+            if final:  # a part of the best design's full analysis
+                from app.analysis import part_result_to_json, plan_parts, run_part
+
+                if X is not None:
+                    raise RuntimeError(f"design generation {generation + 1} is not the last")
+                best = best_spec(spec, docs)
+                parts = plan_parts(best)
+                k, index = index, first + index
+                if not 0 <= k < len(parts):
+                    raise RuntimeError(f"the best design's analysis has no part {k + 1}")
+                # the first part's progress stands for the analysis' (one bar that never goes
+                # back, with the parts running side by side)
+                doc = run_part(
+                    best,
+                    parts[k],
+                    progress=self._design_finish_progress(job_id, f"part 1 of {len(parts)}")
+                    if k == 0
+                    else None,
+                    should_stop=self._stop_check(job_id),
+                    threads=1,
+                )
+                text = part_result_to_json(doc)
+            else:
+                if X is None:
+                    raise RuntimeError(f"design generation {generation + 1} is past the budget")
+                fresh = X[fresh_rows(X, known)]
+                part = next(p for p in design_parts(spec, fresh, first) if p.index == index)
+                text = json.dumps(run_design_part(spec, part))
             self._write(lambda: self.store.put_part_result(job_id, index, text, fence=fence))
             return "done"
         except Exception as exc:
@@ -357,9 +382,9 @@ class JobRunner:
     def _design_state(
         self, job_id: str, spec: Spec, generation: int
     ) -> tuple[int, Any, list[dict[str, Any]], dict[Any, Any]]:
-        """(index of the generation's first part, its points or None, the stored documents of
-        every earlier generation in ask order, the cache of evaluated designs): see
-        :class:`app.design.flow.DesignReplay`."""
+        """(index of the generation's first part, its points or None past the budget, the
+        stored documents of every earlier generation in ask order, the cache of evaluated
+        designs): see :class:`app.design.flow.DesignReplay`."""
         from app.design.flow import DesignReplay
 
         def fetch(start: int, stop: int) -> list[str | None]:
@@ -383,13 +408,7 @@ class JobRunner:
         dispatch_design: DesignDispatch | None,
         fence: Fence,
     ) -> str:
-        from app.design.flow import (
-            design_parts,
-            dispatch_order,
-            finish_design,
-            fresh_rows,
-            run_design_analysis,
-        )
+        from app.design.flow import design_parts, dispatch_order, fresh_rows, run_design_analysis
 
         if dispatch_design is None:  # no workers to spread over: the whole design here
             self._write(lambda: self.store.update(job_id, JobUpdate(parts=1), fence=fence))
@@ -404,42 +423,81 @@ class JobRunner:
             # every design of this generation was evaluated before: no parts, the next one
             generation += 1
             first, X, docs, known = self._design_state(job_id, spec, generation)
+        if X is None:
+            return self._design_final(job_id, spec, generation, first, docs, dispatch_design, fence)
         budget = spec.design.budget.designs if spec.design else 1
-        if X is not None:
-            parts = design_parts(spec, X[fresh_rows(X, known)], first)
-            stage = f"design generation {generation + 1}: {len(docs)} of {budget} designs done"
-            update = JobUpdate(parts=first + len(parts), stage=stage)
-            self._write(lambda: self.store.update(job_id, update, fence=fence))
-            with contextlib.suppress(StoreUnavailableError):
-                self.store.report_progress(job_id, ProgressUpdate(0.9 * len(docs) / budget, stage))
-            order = dispatch_order(spec, parts, known)  # the costliest first: see its docstring
-            dispatch_design(job_id, generation, [p.index for p in order])
-            self._release(job_id, fence)
-            return f"dispatched design generation {generation + 1}"
+        parts = design_parts(spec, X[fresh_rows(X, known)], first)
+        stage = f"design generation {generation + 1}: {len(docs)} of {budget} designs done"
+        update = JobUpdate(parts=first + len(parts), stage=stage)
+        self._write(lambda: self.store.update(job_id, update, fence=fence))
+        with contextlib.suppress(StoreUnavailableError):
+            self.store.report_progress(job_id, ProgressUpdate(0.9 * len(docs) / budget, stage))
+        order = dispatch_order(spec, parts, known)  # the costliest first: see its docstring
+        dispatch_design(job_id, generation, [p.index for p in order], False)
+        self._release(job_id, fence)
+        return f"dispatched design generation {generation + 1}"
+
+    def _design_final(
+        self,
+        job_id: str,
+        spec: Spec,
+        generation: int,
+        first: int,
+        docs: list[dict[str, Any]],
+        dispatch_design: DesignDispatch,
+        fence: Fence,
+    ) -> str:
+        """The budget is spent: the full fuzzy analysis of the best design, as the parts an
+        analysis of its spec is planned in (:func:`app.analysis.plan_parts`), numbered after the
+        design parts (stored from ``first``) and sent like a generation's, so that they spread over
+        the workers (a history analysis of the best design can cost more than all the designs);
+        their callback (``generation`` past the last) merges them exactly as a split job's merge,
+        attaches the design section and finishes the job. A single part runs here."""
+        from app.analysis import finish_analysis, part_result_from_json, plan_parts
+        from app.design.flow import best_spec, finish_design, with_design
+
         job = self._retry(lambda: self.store.get(job_id))
         started = (job.started_at or job.created_at) if job is not None else time.time()
-        result = finish_design(
-            spec,
-            docs,
-            progress=self._design_finish_progress(job_id),
-            should_stop=self._stop_check(job_id),
-            elapsed_s=time.time() - started,
-        )
+        best = best_spec(spec, docs)
+        n = len(plan_parts(best))
+        if n < 2:
+            result = finish_design(
+                spec,
+                docs,
+                progress=self._design_finish_progress(job_id),
+                should_stop=self._stop_check(job_id),
+                elapsed_s=time.time() - started,
+            )
+        else:
+            texts = self._retry(lambda: self.store.part_results(job_id, first + n, start=first))
+            if any(t is None for t in texts):
+                stage = f"best design: its full analysis in {n} parts"
+                update = JobUpdate(parts=first + n, stage=stage)
+                self._write(lambda: self.store.update(job_id, update, fence=fence))
+                dispatch_design(job_id, generation, list(range(n)), True)
+                self._release(job_id, fence)
+                return "dispatched the best design's analysis"
+            parts = [part_result_from_json(t) for t in texts if t is not None]
+            merged = finish_analysis(
+                best, parts, elapsed_s=0.0, should_stop=self._stop_check(job_id)
+            )
+            result = with_design(spec, docs, merged, time.time() - started)
         outcome = self._complete(job_id, result, fence)
         self._drop_parts(job_id)
         return outcome
 
-    def _design_finish_progress(self, job_id: str) -> Callable[[float, str], None]:
-        """Progress of the best design's full analysis: after the designs' 90 %, up to 97 %
-        (the figures follow), so the job's progress never goes back."""
+    def _design_finish_progress(self, job_id: str, part: str = "") -> Callable[[float, str], None]:
+        """Progress of the best design's full analysis (or of its ``part``): after the designs'
+        90 %, up to 97 % (the figures follow), so the job's progress never goes back."""
         throttle = _Throttle(self.progress_interval_s)
+        label = f"best design, {part}" if part else "best design"
 
         def progress(fraction: float, stage: str) -> None:
             if not throttle.due() and fraction < 1.0:
                 return
             with contextlib.suppress(StoreUnavailableError):
                 self.store.report_progress(
-                    job_id, ProgressUpdate(0.9 + 0.07 * fraction, f"best design: {stage}")
+                    job_id, ProgressUpdate(0.9 + 0.07 * fraction, f"{label}: {stage}")
                 )
 
         return progress
