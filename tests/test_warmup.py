@@ -7,11 +7,10 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import threading
 from pathlib import Path
 
 from app.contract.spec import parse_spec
-from app.jobs.warmup import warm_up, warm_up_spec
+from app.jobs.warmup import warm_up_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -22,25 +21,37 @@ def test_warm_up_spec_is_a_valid_spectral_spec() -> None:
     assert spec.monte_carlo.samples == 0
 
 
+_NO_THREAD_NO_SOCKET = """
+import json, socket, threading
+from app.jobs.warmup import warm_up
+made = []
+real = socket.socket.__init__
+def counted(self, *a, **k):
+    made.append(repr(self))
+    real(self, *a, **k)
+before = set(threading.enumerate())
+socket.socket.__init__ = counted
+seconds = warm_up()
+socket.socket.__init__ = real
+left = [t.name for t in threading.enumerate() if t not in before and t.is_alive()]
+print(json.dumps({"seconds": seconds, "threads": left, "sockets": len(made)}))
+"""
+
+
 def test_warm_up_leaves_no_thread_and_no_socket() -> None:
-    import socket
-
-    made: list[object] = []
-    real = socket.socket.__init__
-
-    def counted(self: socket.socket, *a: object, **k: object) -> None:
-        made.append(self)
-        real(self, *a, **k)  # type: ignore[arg-type]
-
-    before = set(threading.enumerate())
-    socket.socket.__init__ = counted  # type: ignore[method-assign]
-    try:
-        seconds = warm_up()
-    finally:
-        socket.socket.__init__ = real  # type: ignore[method-assign]
-    assert seconds > 0
-    assert [t for t in threading.enumerate() if t not in before and t.is_alive()] == []
-    assert made == []
+    """In a fresh interpreter, as in a worker's main process before it forks: the warm-up opens
+    no socket and leaves no thread running (either would be unsafe to fork)."""
+    out = subprocess.run(
+        [sys.executable, "-c", _NO_THREAD_NO_SOCKET],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=300,
+    )
+    doc = json.loads(out.stdout.strip().splitlines()[-1])
+    assert doc["seconds"] > 0
+    assert doc["threads"] == [] and doc["sockets"] == 0, doc
 
 
 _FIRST_FIGURES = """
