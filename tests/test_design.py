@@ -436,13 +436,20 @@ def test_validation_names_the_field() -> None:
         e["field"] == "design.variables" and "model.c1" in e["message"] for e in _errors(bad)
     )
     fuzzy = design_doc(variables={"model.m1": [200.0, 300.0]})
-    assert any("design.variables.model.m1" in e["message"] for e in _errors(fuzzy))
+    assert any(
+        e["field"] == "design.variables.model.m1" and "fuzzy" in e["message"]
+        for e in _errors(fuzzy)
+    )
     unknown = design_doc(variables={"model.c9": [1.0, 2.0]})
-    assert any("model.c9" in e["message"] for e in _errors(unknown))
+    assert any(
+        e["field"] == "design.variables" and "model.c9" in e["message"] for e in _errors(unknown)
+    )
     stat = design_doc(objectives=[{"output": "working_space", "statistic": "dlc"}])
     assert any(e["field"].startswith("design.objectives.0") for e in _errors(stat))
     cons = design_doc(constraints=["nope"])
-    assert any("design.constraints[0]" in e["message"] for e in _errors(cons))
+    assert any(
+        e["field"] == "design.constraints[0]" and "nope" in e["message"] for e in _errors(cons)
+    )
     budget = design_doc(budget={"designs": 1})
     assert any(e["field"] == "design.budget.designs" for e in _errors(budget))
 

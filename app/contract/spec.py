@@ -17,6 +17,7 @@ import dataclasses
 import difflib
 import itertools
 import math
+import re
 import typing
 from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
@@ -1328,5 +1329,13 @@ def format_errors(exc: Any) -> list[dict[str, str]]:
             msg = msg[len("Value error, ") :]
         if err.get("type") == "extra_forbidden" and raw_loc and isinstance(raw_loc[-1], str):
             msg += did_you_mean(raw_loc[-1], sibling_fields(raw_loc))
+        if not loc:  # a check across fields names the field its message starts with
+            named = _NAMED_FIELD.match(msg)
+            loc = named.group(1) if named else ""
         out.append({"field": loc or "(spec)", "message": msg})
     return out
+
+
+_NAMED_FIELD = re.compile(r"([A-Za-z_][\w.]*(?:\[\d+\][\w.]*)*)(?: \('[^']*'\))?: ")
+"""The field path a spec-level check's message starts with: ``design.variables.model.m1: ...``,
+``limits[0] ('stroke'): ...``."""
