@@ -8,6 +8,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 from app.contract.spec import parse_spec
 from app.jobs.warmup import warm_up_spec
@@ -19,6 +20,20 @@ def test_warm_up_spec_is_a_valid_spectral_spec() -> None:
     spec = parse_spec(warm_up_spec())
     assert list(spec.analysis.modes) == ["spectral"]
     assert spec.monte_carlo.samples == 0
+
+
+def _fresh(code: str, *args: str) -> Any:
+    """The JSON that ``code`` prints last, run in a fresh interpreter (as a worker's main
+    process is before it forks)."""
+    out = subprocess.run(
+        [sys.executable, "-c", code, *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=300,
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 _NO_THREAD_NO_SOCKET = """
@@ -41,15 +56,7 @@ print(json.dumps({"seconds": seconds, "threads": left, "sockets": len(made)}))
 def test_warm_up_leaves_no_thread_and_no_socket() -> None:
     """In a fresh interpreter, as in a worker's main process before it forks: the warm-up opens
     no socket and leaves no thread running (either would be unsafe to fork)."""
-    out = subprocess.run(
-        [sys.executable, "-c", _NO_THREAD_NO_SOCKET],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        check=True,
-        timeout=300,
-    )
-    doc = json.loads(out.stdout.strip().splitlines()[-1])
+    doc = _fresh(_NO_THREAD_NO_SOCKET)
     assert doc["seconds"] > 0
     assert doc["threads"] == [] and doc["sockets"] == 0, doc
 
@@ -81,15 +88,7 @@ def test_the_warm_up_covers_what_a_later_job_s_figures_need() -> None:
     did not already create; without the warm-up, all of them are new."""
 
     def validators(mode: str) -> tuple[int, int]:
-        out = subprocess.run(
-            [sys.executable, "-c", _FIRST_FIGURES, mode],
-            cwd=ROOT,
-            capture_output=True,
-            text=True,
-            check=True,
-            timeout=300,
-        )
-        before, after = json.loads(out.stdout.strip().splitlines()[-1])
+        before, after = _fresh(_FIRST_FIGURES, mode)
         return int(before), int(after)
 
     cold_before, cold_after = validators("cold")

@@ -289,22 +289,13 @@ class JobRunner:
             return outcome
         with self._keeper(job_id, fence) as keeper:
             try:
-                from app.analysis import finish_analysis, part_result_from_json, plan_parts
+                from app.analysis import plan_parts
 
                 n = len(plan_parts(spec))
                 texts = self._retry(lambda: self.store.part_results(job_id, n))
-                missing = [i for i, t in enumerate(texts) if t is None]
-                if missing:
-                    raise RuntimeError(
-                        f"part(s) {', '.join(str(i + 1) for i in missing)} gave no result"
-                    )
-                docs = [part_result_from_json(t) for t in texts if t is not None]
                 started = job.started_at or job.created_at
-                result = finish_analysis(
-                    spec,
-                    docs,
-                    elapsed_s=time.time() - started,
-                    should_stop=self._stop_check(job_id, keeper),
+                result = _merged(
+                    spec, texts, time.time() - started, self._stop_check(job_id, keeper)
                 )
                 outcome = self._complete(job_id, result, fence)
                 self._drop_parts(job_id)
@@ -353,7 +344,7 @@ class JobRunner:
                     raise RuntimeError(f"design generation {generation + 1} is not the last")
                 best = best_spec(spec, docs)
                 parts = plan_parts(best)
-                k, index = index, first + index
+                k, index = index, first + index  # its own part number; where it is stored
                 if not 0 <= k < len(parts):
                     raise RuntimeError(f"the best design's analysis has no part {k + 1}")
                 # the first part's progress stands for the analysis' (one bar that never goes
@@ -453,7 +444,7 @@ class JobRunner:
         the workers (a history analysis of the best design can cost more than all the designs);
         their callback (``generation`` past the last) merges them exactly as a split job's merge,
         attaches the design section and finishes the job. A single part runs here."""
-        from app.analysis import finish_analysis, part_result_from_json, plan_parts
+        from app.analysis import plan_parts
         from app.design.flow import best_spec, finish_design, with_design
 
         job = self._retry(lambda: self.store.get(job_id))
@@ -477,10 +468,7 @@ class JobRunner:
                 dispatch_design(job_id, generation, list(range(n)), True)
                 self._release(job_id, fence)
                 return "dispatched the best design's analysis"
-            parts = [part_result_from_json(t) for t in texts if t is not None]
-            merged = finish_analysis(
-                best, parts, elapsed_s=0.0, should_stop=self._stop_check(job_id)
-            )
+            merged = _merged(best, texts, 0.0, self._stop_check(job_id))
             result = with_design(spec, docs, merged, time.time() - started)
         outcome = self._complete(job_id, result, fence)
         self._drop_parts(job_id)
@@ -682,3 +670,17 @@ def _is_cancelled(exc: BaseException) -> bool:
     except ImportError:  # pragma: no cover - the engine always has it
         return type(exc).__name__ == "Cancelled"
     return isinstance(exc, Cancelled)
+
+
+def _merged(
+    spec: Spec, texts: list[str | None], elapsed_s: float, should_stop: Callable[[], bool]
+) -> AnalysisResult:
+    """The analysis of ``spec`` merged from the stored texts of its parts (in plan order), as a
+    split job's merge and a design's final analysis do; RuntimeError names a missing part."""
+    from app.analysis import finish_analysis, part_result_from_json
+
+    missing = [i for i, t in enumerate(texts) if t is None]
+    if missing:
+        raise RuntimeError(f"part(s) {', '.join(str(i + 1) for i in missing)} gave no result")
+    docs = [part_result_from_json(t) for t in texts if t is not None]
+    return finish_analysis(spec, docs, elapsed_s=elapsed_s, should_stop=should_stop)
