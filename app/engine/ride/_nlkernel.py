@@ -1,0 +1,487 @@
+"""The numba kernel of the nonlinear ride models (half and full car; variants in lanes, fused
+reductions).
+
+The model, positions from static equilibrium (``q`` the ``n`` degrees of freedom, ``M``
+diagonal)::
+
+    M q'' = −K_r q − C_r q' − Σ_c F_c·w_c + Σ_c T_c·e_wheel(c)
+
+``K_r``/``C_r``: every spring and damper but the tires and the suspension dampers (the
+suspension springs, the anti-roll bars, the seat); per corner ``c`` the suspension coordinate
+``δ_c = w_c·q`` (working space, rebound positive) and its rate ``v_c = w_c·q'``, the suspension
+element force ``F_c = F_d(v_c) − F_bump(−δ_c − gap_b) + F_rebound(δ_c − gap_r)`` (the damper in
+the hinge form of :mod:`app.engine.nonlinear._elements` or the degressive law, the stops as
+knot sums), and the dynamic tire force ``T_c = max(k2·(ξ_c − z_wheel), lo_c)`` with
+``lo_c = −W_c`` (the static corner load) for a unilateral tire, ``−∞`` for a linear one.
+
+Integration per road sample interval and lane, as the quarter car's kernel
+(:mod:`app.engine.nonlinear._kernel`): the exact first-order-hold step of the linear model
+when the lane's dampers are linear and no stop or lift-off can be reached within the interval
+(a margin ``dt·(2|rate| + dt·(2|accel| + 100))`` on every gap), else ``n = ceil(dt·λ/θ)``
+classical RK4 substeps, each split at the first predicted kink over all corners (a damper
+knot, a degressive damper's ``v = 0``, lift-off or touch-down, a stop knot; linear extrapolation
+of the switching function) or in halves. ``λ`` is the linear model's largest rate
+(``sqrt(ρ(M⁻¹K)) + ρ(M⁻¹C_max)``, per variant) plus ``sqrt(k_stop·w_c·M⁻¹·w_c)`` of the stops in
+reach. Every lane is computed from its own data only (lanes with fewer substeps take
+zero-length steps), so results do not depend on the batch or the thread count.
+"""
+
+from __future__ import annotations
+
+from typing import Final
+
+import numpy as np
+from numba import njit, prange
+
+from app.engine.simulate import LANES
+
+#: Substep limit per sample interval.
+MAX_SUBSTEPS: Final[int] = 256
+#: Output kinds (``out_kind``): an acceleration of degree of freedom ``idx``; a corner's tire
+#: force, working space, road holding, contact force.
+K_ACC, K_TIRE, K_WS, K_RH, K_CONTACT = 0, 1, 2, 3, 4
+#: Layout slots (``lay``): offsets of the packed per-variant rows.
+(
+    L_MINV,
+    L_KR,
+    L_CR,
+    L_WS,
+    L_K2,
+    L_W,
+    L_TLO,
+    L_UNI,
+    L_DA,
+    L_DS0,
+    L_CC,
+    L_DC,
+    L_CRB,
+    L_DR,
+    L_IMS,
+    L_LAM,
+    L_LIN,
+    L_AD,
+    L_G0,
+    L_G1,
+    L_X0,
+    L_SIZE,
+) = range(22)
+_FASTMATH = {"contract"}
+_FAR = 1.0e30
+
+
+@njit(inline="always")
+def _deriv(cf, lay, KN, nk, deg, wd, n, nc, stops_on, X, U0, U1, T, inv_dt, D, S, V, TF, F, G):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Right-hand side at states ``X`` (2n, W) and lane times ``T`` into ``D`` (2n, W); per
+    corner the working space ``S``, its rate ``V``, the dynamic tire force ``TF`` and the
+    suspension element force ``F`` (nc, W); ``G`` (n, W) scratch."""
+    W = LANES
+    oKR, oCR, oWS = lay[L_KR], lay[L_CR], lay[L_WS]
+    for i in range(n):
+        for j in range(W):
+            G[i, j] = 0.0
+    for i in range(n):
+        for m in range(n):
+            for j in range(W):
+                G[i, j] -= cf[oKR + i * n + m, j] * X[m, j] + cf[oCR + i * n + m, j] * X[n + m, j]
+    for c in range(nc):
+        for j in range(W):
+            s = 0.0
+            v = 0.0
+            for m in range(n):
+                w = cf[oWS + c * n + m, j]
+                s += w * X[m, j]
+                v += w * X[n + m, j]
+            S[c, j] = s
+            V[c, j] = v
+            if deg[c] != 0:
+                neg = v < 0.0
+                cc = cf[lay[L_CC] + c, j] if neg else cf[lay[L_CRB] + c, j]
+                dd = cf[lay[L_DC] + c, j] if neg else cf[lay[L_DR] + c, j]
+                fd = cc * v / (1.0 + dd * abs(v))
+            else:
+                fd = cf[lay[L_DA] + c, j] + cf[lay[L_DS0] + c, j] * v
+            F[c, j] = fd
+            u = U0[c, j] + (U1[c, j] - U0[c, j]) * (T[j] * inv_dt)
+            tf = cf[lay[L_K2] + c, j] * (u - X[wd[c], j])
+            TF[c, j] = max(tf, cf[lay[L_TLO] + c, j])
+        for i in range(nk[c, 0]):
+            for j in range(W):
+                F[c, j] += KN[c, 1, i, j] * max(0.0, V[c, j] - KN[c, 0, i, j])
+        if stops_on:
+            for i in range(nk[c, 1]):
+                for j in range(W):
+                    F[c, j] -= KN[c, 3, i, j] * max(0.0, -S[c, j] - KN[c, 2, i, j])
+            for i in range(nk[c, 2]):
+                for j in range(W):
+                    F[c, j] += KN[c, 5, i, j] * max(0.0, S[c, j] - KN[c, 4, i, j])
+        for m in range(n):
+            for j in range(W):
+                G[m, j] -= F[c, j] * cf[oWS + c * n + m, j]
+        for j in range(W):
+            G[wd[c], j] += TF[c, j]
+    for i in range(n):
+        for j in range(W):
+            D[i, j] = X[n + i, j]
+            D[n + i, j] = G[i, j] * cf[lay[L_MINV] + i, j]
+
+
+@njit(inline="always")
+def _axpy(XS, X, H, c, D, n2):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """``XS = X + c·H·D`` lane-wise (H per lane)."""
+    for q in range(n2):
+        for j in range(LANES):
+            XS[q, j] = X[q, j] + (c * H[j]) * D[q, j]
+
+
+@njit(inline="always")
+def _crossing(TAU, g, g1, j):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Fold the predicted zero ``-g/g1`` of a switching function into ``TAU[j]``."""
+    t = -g / g1 if g * g1 < 0.0 else _FAR
+    TAU[j] = min(TAU[j], t)
+
+
+@njit(cache=True, nogil=True, parallel=True, fastmath=_FASTMATH)
+def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
+    P,
+    lay,
+    kn,
+    nk,
+    deg,
+    wd,
+    dims,
+    out_kind,
+    out_idx,
+    rows,
+    scale,
+    road,
+    dt,
+    theta,
+    n_parts,
+    do_env,
+    do_hist,
+    hist_slot,
+    red_f,
+    red_i,
+    counts,
+    env_f,
+    env_i,
+    hist,
+):  # pragma: no cover - compiled
+    """Run the batch: packed rows ``P`` (B, lay[L_SIZE]) (:mod:`._nonlinear` packs them), knots
+    ``kn`` (B, nc, 6, K) with counts ``nk`` (nc, 3) = (damper, bump, rebound), ``deg`` (nc,)
+    degressive dampers, ``wd`` (nc,) each corner's wheel degree of freedom, ``dims`` = (n, nc);
+    the outputs ``out_kind``/``out_idx`` (ny,); each corner's road row ``rows`` (B, nc) of
+    ``road`` (R, N) times ``scale`` (B, nc). Results: ``red_f`` (B, 3·ny) = max, min, sum of
+    squares (a contact force's of its dynamic part), ``red_i`` (B, 2·ny) first indices,
+    ``counts`` (B, 3·nc) the samples airborne / on the bump stop / on the rebound stop per
+    corner, envelopes ``env_f``/``env_i`` (n_parts, 2·ny, N) reduced into part 0, histories
+    ``hist`` (n_hist, B, N) at ``hist_slot`` (ny,) (-1: none)."""
+    W = LANES
+    n, nc = dims[0], dims[1]
+    n2 = 2 * n
+    ny = out_kind.shape[0]
+    B = P.shape[0]
+    NP = P.shape[1]
+    N = road.shape[1]
+    K = kn.shape[3]
+    inv_dt = 1.0 / dt
+    n_chunks = (B + W - 1) // W
+    oAD, oG0, oG1, oX0 = lay[L_AD], lay[L_G0], lay[L_G1], lay[L_X0]
+    oWS, oK2, oW, oUNI, oIMS = lay[L_WS], lay[L_K2], lay[L_W], lay[L_UNI], lay[L_IMS]
+    any_nl_damper = False
+    for c in range(nc):
+        any_nl_damper = any_nl_damper or nk[c, 0] > 0 or deg[c] != 0
+    for p in prange(n_parts):
+        c_lo = (p * n_chunks) // n_parts
+        c_hi = ((p + 1) * n_chunks) // n_parts
+        if do_env:
+            for q in range(ny):
+                for k in range(N):
+                    env_f[p, q, k] = -np.inf
+                    env_f[p, ny + q, k] = np.inf
+                    env_i[p, q, k] = -1
+                    env_i[p, ny + q, k] = -1
+        cf = np.empty((NP, W))
+        KN = np.empty((nc, 6, K, W))
+        rw = np.empty((nc, W), dtype=np.intp)
+        sc = np.empty((nc, W))
+        U0 = np.empty((nc, W))
+        U1 = np.empty((nc, W))
+        X = np.empty((n2, W))
+        X0 = np.empty((n2, W))
+        XS = np.empty((n2, W))
+        D1 = np.empty((n2, W))
+        D2 = np.empty((n2, W))
+        D3 = np.empty((n2, W))
+        D4 = np.empty((n2, W))
+        S = np.empty((nc, W))
+        V = np.empty((nc, W))
+        TF = np.empty((nc, W))
+        F = np.empty((nc, W))
+        G = np.empty((n, W))
+        T = np.zeros(W)
+        TS = np.empty(W)
+        H = np.empty(W)
+        H2 = np.empty(W)
+        TAU = np.empty(W)
+        NS = np.empty(W, dtype=np.int64)
+        Y = np.empty((ny, W))
+        R = np.empty((3 * ny, W))
+        I = np.empty((2 * ny, W), dtype=np.int64)  # noqa: E741
+        CNT = np.empty((3 * nc, W), dtype=np.int64)
+        for ch in range(c_lo, c_hi):
+            b0 = ch * W
+            nv = min(W, B - b0)
+            for j in range(W):
+                b = b0 + min(j, nv - 1)
+                for q in range(NP):
+                    cf[q, j] = P[b, q]
+                for c in range(nc):
+                    for r in range(6):
+                        for i in range(K):
+                            KN[c, r, i, j] = kn[b, c, r, i]
+                    rw[c, j] = rows[b, c]
+                    sc[c, j] = scale[b, c]
+                    U0[c, j] = sc[c, j] * road[rw[c, j], 0]
+                # at rest in the linear model's equilibrium on the inputs at t = 0
+                for i in range(n):
+                    x = 0.0
+                    for c in range(nc):
+                        x += cf[oX0 + i * nc + c, j] * U0[c, j]
+                    X[i, j] = x
+                    X[n + i, j] = 0.0
+                for q in range(ny):
+                    R[q, j] = -np.inf
+                    R[ny + q, j] = np.inf
+                    R[2 * ny + q, j] = 0.0
+                for q in range(2 * ny):
+                    I[q, j] = 0
+                for q in range(3 * nc):
+                    CNT[q, j] = 0
+            for k in range(N):
+                kn1 = min(k + 1, N - 1)
+                for c in range(nc):
+                    for j in range(W):
+                        U1[c, j] = sc[c, j] * road[rw[c, j], kn1]
+                for j in range(W):
+                    T[j] = 0.0
+                # whether any lane may touch a stop within the interval (with a margin)
+                any_stop = False
+                for c in range(nc):
+                    for j in range(W):
+                        s = 0.0
+                        v = 0.0
+                        for m in range(n):
+                            w = cf[oWS + c * n + m, j]
+                            s += w * X[m, j]
+                            v += w * X[n + m, j]
+                        mg = dt * (2.0 * abs(v) + dt * 1.0e3)
+                        nb = nk[c, 1] > 0 and -s - KN[c, 2, 0, j] + mg > 0.0
+                        nr = nk[c, 2] > 0 and s - KN[c, 4, 0, j] + mg > 0.0
+                        any_stop = any_stop or nb or nr
+                _deriv(
+                    cf, lay, KN, nk, deg, wd, n, nc, any_stop, X, U0, U1, T, inv_dt, D1, S, V,
+                    TF, F, G,
+                )  # fmt: skip
+                k64 = np.int64(k)
+                for q in range(ny):
+                    kind = out_kind[q]
+                    ix = out_idx[q]
+                    for j in range(W):
+                        if kind == K_ACC:
+                            y = D1[n + ix, j]
+                        elif kind == K_TIRE:
+                            y = TF[ix, j]
+                        elif kind == K_WS:
+                            y = S[ix, j]
+                        elif kind == K_RH:
+                            y = X[wd[ix], j] - U0[ix, j]
+                        else:
+                            y = cf[oW + ix, j] + TF[ix, j]
+                        Y[q, j] = y
+                        m = R[q, j]
+                        I[q, j] = k64 if y > m else I[q, j]
+                        R[q, j] = max(m, y)
+                        m = R[ny + q, j]
+                        I[ny + q, j] = k64 if y < m else I[ny + q, j]
+                        R[ny + q, j] = min(m, y)
+                        yd = TF[ix, j] if kind == K_CONTACT else y
+                        R[2 * ny + q, j] += yd * yd
+                for c in range(nc):
+                    for j in range(W):
+                        raw = cf[oW + c, j] + cf[oK2 + c, j] * (U0[c, j] - X[wd[c], j])
+                        CNT[c, j] += 1 if raw < 0.0 else 0
+                        CNT[nc + c, j] += 1 if (nk[c, 1] > 0 and -S[c, j] > KN[c, 2, 0, j]) else 0
+                        CNT[2 * nc + c, j] += (
+                            1 if (nk[c, 2] > 0 and S[c, j] > KN[c, 4, 0, j]) else 0
+                        )
+                if do_hist:
+                    for q in range(ny):
+                        sl = hist_slot[q]
+                        if sl >= 0:
+                            for j in range(nv):
+                                hist[sl, b0 + j, k] = Y[q, j]
+                if do_env:
+                    for q in range(ny):
+                        for j in range(nv):
+                            y = Y[q, j]
+                            if y > env_f[p, q, k]:
+                                env_f[p, q, k] = y
+                                env_i[p, q, k] = b0 + j
+                            if y < env_f[p, ny + q, k]:
+                                env_f[p, ny + q, k] = y
+                                env_i[p, ny + q, k] = b0 + j
+                if k == N - 1:
+                    break
+                # substep counts: 0 = the exact linear step
+                n_max = 0
+                for j in range(W):
+                    kst_max = 0.0
+                    near = False
+                    lift = False
+                    for c in range(nc):
+                        s = S[c, j]
+                        v = V[c, j]
+                        arel = 0.0
+                        for m in range(n):
+                            arel += cf[oWS + c * n + m, j] * D1[n + m, j]
+                        mg = dt * (2.0 * abs(v) + dt * (2.0 * abs(arel) + 100.0))
+                        kst = 0.0
+                        if any_stop:
+                            for i in range(nk[c, 1]):
+                                hit = -s - KN[c, 2, i, j] + mg > 0.0
+                                kst += KN[c, 3, i, j] if hit else 0.0
+                                near = near or hit
+                            for i in range(nk[c, 2]):
+                                hit = s - KN[c, 4, i, j] + mg > 0.0
+                                kst += KN[c, 5, i, j] if hit else 0.0
+                                near = near or hit
+                        kst_max = max(kst_max, kst * cf[lay[L_IMS] + c, j])
+                        # the tire's gap to lift-off and its rate
+                        zw = wd[c]
+                        du = (U1[c, j] - U0[c, j]) * inv_dt
+                        raw = cf[oW + c, j] + cf[oK2 + c, j] * (U0[c, j] - X[zw, j])
+                        rate = abs(du - X[n + zw, j])
+                        mt = cf[oK2 + c, j] * dt * (2.0 * rate + dt * (2.0 * abs(D1[n + zw, j]) + 100.0))
+                        lift = lift or (cf[oUNI + c, j] != 0.0 and raw - mt <= 0.0)
+                    linear = cf[lay[L_LIN], j] != 0.0 and not near and not lift
+                    lam = cf[lay[L_LAM], j] + np.sqrt(kst_max)
+                    ns = min(MAX_SUBSTEPS, max(1, int(np.ceil(dt * lam / theta))))
+                    ns = 0 if linear else ns
+                    NS[j] = ns
+                    n_max = max(n_max, ns)
+                    for q in range(n2):
+                        X0[q, j] = X[q, j]
+                for i in range(n_max):
+                    for j in range(W):
+                        ns = NS[j]
+                        H[j] = dt / ns if i < ns else 0.0
+                    if i > 0:
+                        _deriv(
+                            cf, lay, KN, nk, deg, wd, n, nc, any_stop, X, U0, U1, T, inv_dt, D1,
+                            S, V, TF, F, G,
+                        )  # fmt: skip
+                    # the first predicted kink in (0, H): linear extrapolation of each
+                    # switching function g (a crossing where g·g' < 0, at -g/g')
+                    for j in range(W):
+                        TAU[j] = _FAR
+                    if any_nl_damper:
+                        for c in range(nc):
+                            for j in range(W):
+                                g1 = 0.0
+                                for m in range(n):
+                                    g1 += cf[oWS + c * n + m, j] * D1[n + m, j]
+                                for i2 in range(nk[c, 0]):
+                                    _crossing(TAU, V[c, j] - KN[c, 0, i2, j], g1, j)
+                                if deg[c] != 0:
+                                    _crossing(TAU, V[c, j], g1, j)
+                    for c in range(nc):
+                        zw = wd[c]
+                        for j in range(W):
+                            if cf[oUNI + c, j] != 0.0:
+                                u = U0[c, j] + (U1[c, j] - U0[c, j]) * (T[j] * inv_dt)
+                                g = cf[oW + c, j] + cf[oK2 + c, j] * (u - X[zw, j])
+                                g1 = cf[oK2 + c, j] * ((U1[c, j] - U0[c, j]) * inv_dt - X[n + zw, j])
+                                _crossing(TAU, g, g1, j)
+                    if any_stop:
+                        for c in range(nc):
+                            for i2 in range(nk[c, 1]):
+                                for j in range(W):
+                                    _crossing(TAU, -S[c, j] - KN[c, 2, i2, j], -V[c, j], j)
+                            for i2 in range(nk[c, 2]):
+                                for j in range(W):
+                                    _crossing(TAU, S[c, j] - KN[c, 4, i2, j], V[c, j], j)
+                    for j in range(W):
+                        h = H[j]
+                        t = TAU[j]
+                        tau = t if (t > 0.02 * h and t < 0.98 * h) else 0.5 * h
+                        TAU[j] = tau
+                        H2[j] = h - tau
+                    # two RK4 steps: TAU, then H - TAU
+                    for half in range(2):
+                        HH = TAU if half == 0 else H2
+                        if half == 1:
+                            _deriv(
+                                cf, lay, KN, nk, deg, wd, n, nc, any_stop, X, U0, U1, T, inv_dt,
+                                D1, S, V, TF, F, G,
+                            )  # fmt: skip
+                        _axpy(XS, X, HH, 0.5, D1, n2)
+                        for j in range(W):
+                            TS[j] = T[j] + 0.5 * HH[j]
+                        _deriv(
+                            cf, lay, KN, nk, deg, wd, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
+                            D2, S, V, TF, F, G,
+                        )  # fmt: skip
+                        _axpy(XS, X, HH, 0.5, D2, n2)
+                        _deriv(
+                            cf, lay, KN, nk, deg, wd, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
+                            D3, S, V, TF, F, G,
+                        )  # fmt: skip
+                        _axpy(XS, X, HH, 1.0, D3, n2)
+                        for j in range(W):
+                            TS[j] = T[j] + HH[j]
+                        _deriv(
+                            cf, lay, KN, nk, deg, wd, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
+                            D4, S, V, TF, F, G,
+                        )  # fmt: skip
+                        for q in range(n2):
+                            for j in range(W):
+                                X[q, j] += (HH[j] / 6.0) * (
+                                    (D1[q, j] + D4[q, j]) + 2.0 * (D2[q, j] + D3[q, j])
+                                )
+                        for j in range(W):
+                            T[j] = TS[j]
+                # the exact linear step for the lanes that took no substep
+                for j in range(W):
+                    if NS[j] == 0:
+                        for q in range(n2):
+                            x = 0.0
+                            for m in range(n2):
+                                x += cf[oAD + q * n2 + m, j] * X0[m, j]
+                            for c in range(nc):
+                                x += (
+                                    cf[oG0 + q * nc + c, j] * U0[c, j]
+                                    + cf[oG1 + q * nc + c, j] * U1[c, j]
+                                )
+                            X[q, j] = x
+                for c in range(nc):
+                    for j in range(W):
+                        U0[c, j] = U1[c, j]
+            for j in range(nv):
+                b = b0 + j
+                for q in range(3 * ny):
+                    red_f[b, q] = R[q, j]
+                for q in range(2 * ny):
+                    red_i[b, q] = I[q, j]
+                for q in range(3 * nc):
+                    counts[b, q] = CNT[q, j]
+    if do_env:
+        for p in range(1, n_parts):
+            for q in range(ny):
+                for k in range(N):
+                    if env_f[p, q, k] > env_f[0, q, k]:
+                        env_f[0, q, k] = env_f[p, q, k]
+                        env_i[0, q, k] = env_i[p, q, k]
+                    if env_f[p, ny + q, k] < env_f[0, ny + q, k]:
+                        env_f[0, ny + q, k] = env_f[p, ny + q, k]
+                        env_i[0, ny + q, k] = env_i[p, ny + q, k]
