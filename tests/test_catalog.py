@@ -16,6 +16,7 @@ from app.contract.spec import Spec, parse_spec
 from app.engine.models import vehicle_model
 from app.engine.nonlinear import ELEMENT_PARAMETERS
 from app.engine.quarter_car import PARAMETER_NAMES
+from app.engine.ride import ride_element_parameters
 from app.engine.vehicle import MODEL_PARAMETERS, Iso8608Road, ProfileRoad
 from app.engine.vehicle import OUTPUT_UNITS as ENGINE_OUTPUT_UNITS
 from app.engine.vehicle import OUTPUTS as ENGINE_OUTPUTS
@@ -57,6 +58,8 @@ def test_catalog_covers_exactly_each_models_parameters_and_outputs(model: str, s
     engine = set(record.parameter_names)
     if model == "quarter_car":  # and its nonlinear elements' (app.engine.nonlinear)
         engine |= set(ELEMENT_PARAMETERS)
+    else:  # and its axles' elements' (app.engine.ride._nonlinear)
+        engine |= set(ride_element_parameters())
     if not seat:  # the catalog lists the seat's parameters; a car without one does not take them
         model_paths = {p for p in model_paths if not p.startswith("model.seat.")}
     assert model_paths == engine

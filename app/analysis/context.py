@@ -126,7 +126,7 @@ def target_values(
         ``name.weighted_rms`` and the point vibration total value of ``model`` for
         ``name.vibration_total`` (both need the simulation's weighted RMS), the share of the samples
     with zero (or, with the linear tire, negative) contact force for
-    ``contact_force.airborne_fraction``."""
+    ``contact_force.airborne_fraction`` (a ride model's ``<corner>_contact_force``)."""
     out: dict[str, tuple[NDArray[Any], NDArray[Any]]] = {}
     for t in targets:
         name, _, stat = t.partition(".")
@@ -140,7 +140,10 @@ def target_values(
             out[t] = (v, v)
         elif stat == "airborne_fraction":
             assert res.fractions is not None, "the nonlinear simulator counts the lift-off"
-            out[t] = (res.fractions["airborne"], res.fractions["airborne"])
+            # the quarter car's "airborne", a ride model's corner's "<corner>_airborne"
+            corner = name.removesuffix("contact_force")
+            share = res.fractions[f"{corner}airborne"]
+            out[t] = (share, share)
         elif stat:
             out[t] = (res.rms[name], res.rms[name])
         else:

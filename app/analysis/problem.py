@@ -18,6 +18,7 @@ from app.engine.ride import (
     Coherence,
     RideIso8608Road,
     RideModelType,
+    RideNonlinearSetup,
     RideProblem,
     RideProfileRoad,
     default_coherence,
@@ -31,6 +32,7 @@ __all__ = [
     "inline_profile_file",
     "nonlinear_setup",
     "resolved_coherence",
+    "ride_nonlinear_setup",
 ]
 
 
@@ -63,7 +65,8 @@ def resolved_coherence(spec: Spec) -> Coherence:
 
 def nonlinear_setup(spec: Spec) -> NonlinearSetup | None:
     """The quarter car's nonlinear elements (:class:`~app.engine.nonlinear.NonlinearSetup`), or
-    None for the linear quarter car (and every ride model), which keeps its exact kernel. A
+    None for the linear quarter car (and every ride model: :func:`ride_nonlinear_setup`), which
+    keeps its exact kernel. A
     linear quarter car whose history statistics ask for ``airborne_fraction`` gets the setup of
     its linear elements: the nonlinear simulator counts the samples of negative contact force
     (its steps are the linear kernel's exact ones there)."""
@@ -75,14 +78,37 @@ def nonlinear_setup(spec: Spec) -> NonlinearSetup | None:
     )
     if not model.nonlinear_elements and not wants_airborne:
         return None
-    d = model.damper
+    return _axle_setup(model)
+
+
+def _axle_setup(axle: Any) -> NonlinearSetup:
+    """The :class:`~app.engine.nonlinear.NonlinearSetup` of a spec section with elements (the
+    quarter car's model, a ride model's axle)."""
+    d = axle.damper
     return NonlinearSetup(
-        tire=model.tire,
+        tire=axle.tire,
         damper="c1" if d is None else d.type,
         damper_points=tuple(tuple(p) for p in getattr(d, "points", ())),
-        bump_table=None if model.bump_stop is None else tuple(model.bump_stop.table),
-        rebound_table=None if model.rebound_stop is None else tuple(model.rebound_stop.table),
+        bump_table=None if axle.bump_stop is None else tuple(axle.bump_stop.table),
+        rebound_table=None if axle.rebound_stop is None else tuple(axle.rebound_stop.table),
     )
+
+
+def ride_nonlinear_setup(spec: Spec) -> RideNonlinearSetup | None:
+    """A ride model's nonlinear elements per axle
+    (:class:`~app.engine.ride.RideNonlinearSetup`), or None for the linear ride model, which
+    keeps its exact kernel. A linear ride model whose history statistics ask for
+    ``airborne_fraction`` gets the setup of its linear elements (the nonlinear simulator counts
+    the samples of negative contact force; its steps are the exact linear ones there)."""
+    model = spec.model
+    if model.type == "quarter_car":
+        return None
+    wants_airborne = "airborne_fraction" in spec.analysis.statistics and "history" in (
+        spec.analysis.modes
+    )
+    if not model.nonlinear_elements and not wants_airborne:
+        return None
+    return RideNonlinearSetup({a: _axle_setup(getattr(model, a)) for a in ("front", "rear")})
 
 
 def build_problem(spec: Spec) -> Problem:
@@ -165,7 +191,14 @@ def _ride_problem(spec: Spec, model: RideModelType) -> RideProblem:
             if right is None
             else MeasuredProfile(distance=distance, height=np.asarray(right, dtype=np.float64)),
         )
-    return RideProblem(model, spec.peak_values(), road, spec.simulation.dt, spec.outputs)
+    return RideProblem(
+        model,
+        spec.peak_values(),
+        road,
+        spec.simulation.dt,
+        spec.outputs,
+        ride_nonlinear_setup(spec),
+    )
 
 
 def inline_road_file(data: Any, base_dir: Path) -> Any:

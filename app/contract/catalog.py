@@ -361,6 +361,51 @@ def _ride_parameter(model: str, info: Any) -> Parameter:
     return Parameter(path, field, str(info.unit), str(info.label), typical, str(info.meaning))
 
 
+_ELEMENT_RATES: Final[frozenset[str]] = frozenset({"damper.compression", "damper.rebound"})
+"""The element parameters that are rates (the half car's axle takes both wheels': twice a
+corner's); the degressivities and the clearances are the same per axle as per corner."""
+
+
+def _axle_element_parameters(model: str, axle: str) -> tuple[Parameter, ...]:
+    """The nonlinear elements' parameters of an axle of a ride model
+    (``model.<axle>.damper.compression``, ..., ``model.<axle>.rebound_stop.clearance``): the
+    quarter car's entries, per axle (both corners of a full-car axle take them)."""
+    whose = "the whole axle's (both wheels)" if model == "half_car" else "each corner of the axle"
+    out = []
+    for p in PARAMETERS:
+        field = p.path.split(".", 1)[1]
+        if not field.startswith(("damper.", "bump_stop.", "rebound_stop.")):
+            continue
+        factor = 2.0 if model == "half_car" and field in _ELEMENT_RATES else 1.0
+        out.append(
+            Parameter(
+                f"model.{axle}.{field}",
+                f"{axle}.{field}",
+                p.unit,
+                f"{axle} {p.label}",
+                (p.typical[0] * factor, p.typical[1] * factor),
+                f"{p.description.replace(' with model.damper', f' with model.{axle}.damper')}; "
+                f"{whose}",
+            )
+        )
+    return tuple(out)
+
+
+def _with_axle_elements(model: str, params: tuple[Parameter, ...]) -> tuple[Parameter, ...]:
+    """``params`` with each axle's element parameters after its last own parameter."""
+    out: list[Parameter] = []
+    for i, p in enumerate(params):
+        out.append(p)
+        for axle in ("front", "rear"):
+            prefix = f"model.{axle}."
+            last = p.path.startswith(prefix) and not (
+                i + 1 < len(params) and params[i + 1].path.startswith(prefix)
+            )
+            if last:
+                out += _axle_element_parameters(model, axle)
+    return tuple(out)
+
+
 def _model_tables() -> tuple[
     dict[str, tuple[Parameter, ...]], dict[tuple[str, bool], tuple[Output, ...]]
 ]:
@@ -374,7 +419,8 @@ def _model_tables() -> tuple[
     outputs: dict[tuple[str, bool], tuple[Output, ...]] = {("quarter_car", False): quarter_outputs}
     for name in ("half_car", "full_car"):
         full = vehicle_model(name, seat=True)
-        params[name] = (*(_ride_parameter(name, i) for i in full.parameters), *road)
+        own = tuple(_ride_parameter(name, i) for i in full.parameters)
+        params[name] = (*_with_axle_elements(name, own), *road)
         for seat in (False, True):
             m = vehicle_model(name, seat)
             outputs[(name, seat)] = tuple(
@@ -427,6 +473,11 @@ _TIRES: Final[tuple[str, ...]] = (
     "tire_force",
     *(f"{c}_tire_force" for c in ("front", "rear", *_FULL_CORNERS)),
 )
+_CONTACTS: Final[tuple[str, ...]] = (
+    "contact_force",
+    *(f"{c}_contact_force" for c in ("front", "rear", *_FULL_CORNERS)),
+)
+"""The contact forces: the quarter car's and every corner's of the ride models."""
 _COMFORT_POINTS: Final[tuple[str, ...]] = ("acceleration", "seat_acceleration")
 _RIDE_MODELS: Final[tuple[str, ...]] = ("half_car", "full_car")
 """The models with a comfort point of several axes (the quarter car's one vertical axis has no
@@ -454,9 +505,8 @@ STATISTICS: Final[tuple[Statistic, ...]] = (
         "airborne_fraction",
         "share of the duration with zero contact force (lift-off)",
         "history",
-        ("contact_force",),
+        _CONTACTS,
         "dimensionless",
-        ("quarter_car",),
     ),
     Statistic("rms", "stationary RMS (spectral)", "spectral", None, "output"),
     Statistic(

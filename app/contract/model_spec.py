@@ -162,20 +162,89 @@ class _RideSection(SpecModel):
         return value
 
 
-def _axle(model: str, axle: str, arb: bool) -> type[_RideSection]:
+class _AxleSection(_RideSection):
+    """An axle of a ride model, with the quarter car's optional nonlinear elements
+    (:mod:`app.contract.element_spec`): ``tire`` (``linear``/``unilateral``), a ``damper``
+    replacing ``c1``, ``bump_stop`` and ``rebound_stop`` (clearances from the static
+    equilibrium of the axle's corners). On the full car both corners of the axle take them."""
+
+    tire: Literal["linear", "unilateral"] = Field(
+        default="linear",
+        description="'linear': the tire force k2·(ξ − z_wheel) can pull the wheel to the road; "
+        "'unilateral': the contact force max(0, static corner load + k2·(ξ − z_wheel)), the "
+        "wheel flies while it is zero",
+    )
+    damper: DamperSpec | None = Field(
+        default=None,
+        description="a nonlinear damper replacing the axle's c1: {compression, rebound} "
+        "(bilinear), {type: degressive, ...} or {type: table, points}",
+    )
+    bump_stop: StopSpec | None = Field(
+        default=None, description="a progressive stop in compression (default: none)"
+    )
+    rebound_stop: StopSpec | None = Field(
+        default=None, description="a progressive stop in extension (default: none)"
+    )
+
+    @model_validator(mode="after")
+    def _one_damper(self) -> _AxleSection:
+        where = self._prefix
+        if getattr(self, "c1", None) is not None and self.damper is not None:
+            raise ValueError(
+                f"{where}c1 and {where}damper are both given: {where}damper replaces c1, give one"
+            )
+        if getattr(self, "c1", None) is None and self.damper is None:
+            raise ValueError(f"{where}c1: field required (or a {where}damper in its place)")
+        return self
+
+    @property
+    def nonlinear_elements(self) -> tuple[str, ...]:
+        """The axle's nonlinear elements given, as spec fields (``model.front.tire``, ...)."""
+        return tuple(
+            f"{self._prefix}{name}"
+            for name, on in (
+                ("tire", self.tire == "unilateral"),
+                ("damper", self.damper is not None),
+                ("bump_stop", self.bump_stop is not None),
+                ("rebound_stop", self.rebound_stop is not None),
+            )
+            if on
+        )
+
+    @model_serializer(mode="wrap")
+    def _omit_unset_elements(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        """The elements and ``c1`` are left out when not given (the tire when linear), so axles
+        without them dump as before."""
+        data: dict[str, Any] = handler(self)
+        for name in ("c1", "damper", "bump_stop", "rebound_stop"):
+            if name in data and data[name] is None:
+                del data[name]
+        if data.get("tire") == "linear":
+            del data["tire"]
+        return data
+
+
+def _axle(model: str, axle: str, arb: bool) -> type[_AxleSection]:
     """The spec section of one axle of ``model`` (``front``/``rear``): its unsprung mass,
-    suspension spring and damper, tire, and on the full car its anti-roll bar."""
+    suspension spring and damper (or a nonlinear ``damper``), tire, optional stops, and on the
+    full car its anti-roll bar."""
     d = functools.partial(_ride_description, model)
     fields: dict[str, Any] = {
         "m2": (Param, Field(description=d(f"model.{axle}.m2"))),
         "k1": (Param, Field(description=d(f"model.{axle}.k1"))),
-        "c1": (Param, Field(description=d(f"model.{axle}.c1"))),
+        "c1": (
+            Param | None,
+            Field(
+                default=None,
+                description=d(f"model.{axle}.c1") + f" (give c1 or model.{axle}.damper, not both)",
+            ),
+        ),
         "k2": (Param, Field(description=d(f"model.{axle}.k2"))),
     }
     if arb:
         fields["k_arb"] = (Param, Field(0.0, description=d(f"model.{axle}.k_arb")))
     name = f"{''.join(w.title() for w in model.split('_'))}{axle.title()}AxleSpec"
-    section = create_model(name, __base__=_RideSection, **fields)
+    section = create_model(name, __base__=_AxleSection, **fields)
     section._model, section._prefix = model, f"model.{axle}."
     return section
 
@@ -207,7 +276,16 @@ FullCarSeatSpec = _seat("full_car", True)
 
 
 class _Omits(SpecModel):
-    """A model section whose optional ``seat`` is left out of its dump when not given."""
+    """A model section whose optional ``seat`` is left out of its dump when not given, with the
+    nonlinear elements of its axles."""
+
+    @property
+    def nonlinear_elements(self) -> tuple[str, ...]:
+        """The nonlinear elements given on the axles (``model.front.tire``,
+        ``model.rear.bump_stop``, ...): empty for the linear ride model."""
+        return tuple(
+            e for axle in ("front", "rear") for e in getattr(self, axle).nonlinear_elements
+        )
 
     @model_serializer(mode="wrap")
     def _omit_unset(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:

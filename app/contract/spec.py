@@ -248,8 +248,8 @@ class Spec(SpecModel):
         """Whether a limit's or an objective's ``statistic`` of ``output`` is bounded by this
         spec's model in ``domain``: over the history ``max``/``min``/``abs_max``/``rms`` of any
         output, ``weighted_rms`` of a weighted acceleration, ``vibration_total`` of the model's
-        vibration point, ``airborne_fraction`` of the quarter car's contact force; in the frequency
-        domain what the model defines for the output."""
+        vibration point, ``airborne_fraction`` of a contact force (the quarter car's or a ride
+        model's corner's); in the frequency domain what the model defines for the output."""
         model = self.vehicle_model()
         if domain == "spectral":
             if statistic in LIMIT_SPECTRAL_PEAKS:  # the peak's law needs what its mean does
@@ -260,7 +260,7 @@ class Spec(SpecModel):
         if statistic == "vibration_total":
             return output == model.vibration_point
         if statistic == "airborne_fraction":
-            return output == "contact_force" and self.model.type == "quarter_car"
+            return catalog.statistic("airborne_fraction", "history").applies_to(output)
         return statistic in ("max", "min", "abs_max", "rms")
 
     @field_validator("outputs", "alpha_levels")
@@ -414,7 +414,7 @@ class Spec(SpecModel):
             + ((f"{name}.rms",) if "rms" in stats else ())
             + (
                 (f"{name}.airborne_fraction",)
-                if "airborne_fraction" in stats and name == "contact_force"
+                if "airborne_fraction" in stats and name.endswith("contact_force")
                 else ()
             )
             + ((f"{name}.weighted_rms",) if "weighted_rms" in stats and name in weighted else ())

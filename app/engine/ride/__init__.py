@@ -14,6 +14,10 @@ road-input matrix ``F``), batched over ``B`` variants. On it:
   equivalent gains (:func:`ride_spectral_statistics`, :func:`equivalent_gain`);
 * roads — two ISO 8608 tracks with Ammon's coherence (:class:`Coherence`), or measured profiles
   (:class:`RideIso8608Road`, :class:`RideProfileRoad`);
+* nonlinear corner elements — per axle the quarter car's unilateral tire, bilinear, degressive
+  or table damper and bump and rebound stops (:class:`RideNonlinearSetup`,
+  :func:`simulate_ride_nonlinear`: RK4 with kink splitting, the exact linear step where no
+  element is in reach);
 * ISO 2631-1 — ``W_k`` on vertical and ``W_e`` on rotational accelerations, and the point
   vibration total value (:func:`ride_vibration_total`).
 
@@ -69,6 +73,14 @@ from app.engine.ride._models import (
     half_car,
     ride_model_type,
 )
+from app.engine.ride._nonlinear import (
+    AXLES,
+    RIDE_FRACTIONS,
+    RIDE_THETA,
+    RideNonlinearSetup,
+    ride_element_parameters,
+    simulate_ride_nonlinear,
+)
 from app.engine.ride._problem import RideProblem, RideRoad, ride_vibration_total
 from app.engine.ride._roads import RideIso8608Road, RideProfileRoad, right_track_phases
 from app.engine.ride._simulate import simulate_ride
@@ -89,9 +101,12 @@ from app.engine.ride._statespace import StateSpace, state_space
 
 __all__ = [
     "AMMON_CLASS_DEFAULTS",
+    "AXLES",
     "GRID_ERROR",
     "MODEL_TYPES",
+    "RIDE_FRACTIONS",
     "RIDE_STATISTICS",
+    "RIDE_THETA",
     "AntiRollBar",
     "Body",
     "BodyPoint",
@@ -103,6 +118,7 @@ __all__ = [
     "RideIso8608Road",
     "RideModel",
     "RideModelType",
+    "RideNonlinearSetup",
     "RideProblem",
     "RideProfileRoad",
     "RideRoad",
@@ -121,11 +137,13 @@ __all__ = [
     "half_car",
     "modal_frequencies",
     "response_psd",
+    "ride_element_parameters",
     "ride_model_type",
     "ride_response_moments",
     "ride_spectral_statistics",
     "ride_vibration_total",
     "right_track_phases",
     "simulate_ride",
+    "simulate_ride_nonlinear",
     "state_space",
 ]

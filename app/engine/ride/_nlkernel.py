@@ -19,8 +19,9 @@ Integration per road sample interval and lane, as the quarter car's kernel
 when the lane's dampers are linear and no stop or lift-off can be reached within the interval
 (a margin ``dt·(2|rate| + dt·(2|accel| + 100))`` on every gap), else ``n = ceil(dt·λ/θ)``
 classical RK4 substeps, each split at the first predicted kink over all corners (a damper
-knot, a degressive damper's ``v = 0``, lift-off or touch-down, a stop knot; linear extrapolation
-of the switching function) or in halves. ``λ`` is the linear model's largest rate
+knot, a degressive damper's ``v = 0``, lift-off or touch-down, a stop knot; the first zero of
+the switching function's quadratic extrapolation from its value, rate and acceleration at the
+substep's start, linear for the damper knots) or in halves. ``λ`` is the linear model's largest rate
 (``sqrt(ρ(M⁻¹K)) + ρ(M⁻¹C_max)``, per variant) plus ``sqrt(k_stop·w_c·M⁻¹·w_c)`` of the stops in
 reach. Every lane is computed from its own data only (lanes with fewer substeps take
 zero-length steps), so results do not depend on the batch or the thread count.
@@ -140,6 +141,28 @@ def _crossing(TAU, g, g1, j):  # type: ignore[no-untyped-def]  # pragma: no cove
     TAU[j] = min(TAU[j], t)
 
 
+@njit(inline="always")
+def _crossing2(TAU, g, g1, g2, j):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Fold the first positive zero of the quadratic extrapolation ``g + g1·t + g2·t²/2`` of a
+    switching function into ``TAU[j]`` (the linear one's where ``g2 = 0``)."""
+    if g2 == 0.0:
+        _crossing(TAU, g, g1, j)
+        return
+    disc = g1 * g1 - 2.0 * g2 * g
+    if disc < 0.0:
+        return
+    q = -0.5 * (g1 + (np.sqrt(disc) if g1 >= 0.0 else -np.sqrt(disc)))
+    t = _FAR
+    r1 = q / (0.5 * g2)
+    if r1 > 0.0:
+        t = r1
+    if q != 0.0:
+        r2 = g / q
+        if r2 > 0.0 and r2 < t:
+            t = r2
+    TAU[j] = min(TAU[j], t)
+
+
 @njit(cache=True, nogil=True, parallel=True, fastmath=_FASTMATH)
 def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
     P,
@@ -187,7 +210,7 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
     inv_dt = 1.0 / dt
     n_chunks = (B + W - 1) // W
     oAD, oG0, oG1, oX0 = lay[L_AD], lay[L_G0], lay[L_G1], lay[L_X0]
-    oWS, oK2, oW, oUNI, oIMS = lay[L_WS], lay[L_K2], lay[L_W], lay[L_UNI], lay[L_IMS]
+    oWS, oK2, oW, oUNI, _oIMS = lay[L_WS], lay[L_K2], lay[L_W], lay[L_UNI], lay[L_IMS]
     any_nl_damper = False
     for c in range(nc):
         any_nl_damper = any_nl_damper or nk[c, 0] > 0 or deg[c] != 0
@@ -362,7 +385,11 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
                         du = (U1[c, j] - U0[c, j]) * inv_dt
                         raw = cf[oW + c, j] + cf[oK2 + c, j] * (U0[c, j] - X[zw, j])
                         rate = abs(du - X[n + zw, j])
-                        mt = cf[oK2 + c, j] * dt * (2.0 * rate + dt * (2.0 * abs(D1[n + zw, j]) + 100.0))
+                        mt = (
+                            cf[oK2 + c, j]
+                            * dt
+                            * (2.0 * rate + dt * (2.0 * abs(D1[n + zw, j]) + 100.0))
+                        )
                         lift = lift or (cf[oUNI + c, j] != 0.0 and raw - mt <= 0.0)
                     linear = cf[lay[L_LIN], j] != 0.0 and not near and not lift
                     lam = cf[lay[L_LAM], j] + np.sqrt(kst_max)
@@ -401,16 +428,25 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
                             if cf[oUNI + c, j] != 0.0:
                                 u = U0[c, j] + (U1[c, j] - U0[c, j]) * (T[j] * inv_dt)
                                 g = cf[oW + c, j] + cf[oK2 + c, j] * (u - X[zw, j])
-                                g1 = cf[oK2 + c, j] * ((U1[c, j] - U0[c, j]) * inv_dt - X[n + zw, j])
-                                _crossing(TAU, g, g1, j)
+                                g1 = cf[oK2 + c, j] * (
+                                    (U1[c, j] - U0[c, j]) * inv_dt - X[n + zw, j]
+                                )
+                                g2 = -cf[oK2 + c, j] * D1[n + zw, j]
+                                _crossing2(TAU, g, g1, g2, j)
                     if any_stop:
                         for c in range(nc):
+                            for j in range(W):
+                                a = 0.0
+                                for m in range(n):
+                                    a += cf[oWS + c * n + m, j] * D1[n + m, j]
+                                TS[j] = a  # the working space's acceleration (scratch)
                             for i2 in range(nk[c, 1]):
                                 for j in range(W):
-                                    _crossing(TAU, -S[c, j] - KN[c, 2, i2, j], -V[c, j], j)
+                                    g = -S[c, j] - KN[c, 2, i2, j]
+                                    _crossing2(TAU, g, -V[c, j], -TS[j], j)
                             for i2 in range(nk[c, 2]):
                                 for j in range(W):
-                                    _crossing(TAU, S[c, j] - KN[c, 4, i2, j], V[c, j], j)
+                                    _crossing2(TAU, S[c, j] - KN[c, 4, i2, j], V[c, j], TS[j], j)
                     for j in range(W):
                         h = H[j]
                         t = TAU[j]

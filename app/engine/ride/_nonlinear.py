@@ -30,7 +30,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from app.engine.nonlinear import Elements, NonlinearSetup, hinge_form
+from app.engine.nonlinear import ELEMENT_PARAMETERS, Elements, NonlinearSetup, hinge_form
 from app.engine.ride._elements import RideModel
 from app.engine.ride._nlkernel import (
     K_ACC,
@@ -70,6 +70,7 @@ __all__ = [
     "RIDE_FRACTIONS",
     "RIDE_THETA",
     "RideNonlinearSetup",
+    "ride_element_parameters",
     "simulate_ride_nonlinear",
 ]
 
@@ -94,6 +95,12 @@ _KINDS: Final[dict[str, int]] = {
     "road_holding": K_RH,
     "contact_force": K_CONTACT,
 }
+
+
+def ride_element_parameters() -> tuple[str, ...]:
+    """Every dotted path an axle's elements may read (``model.front.damper.compression``, ...,
+    ``model.rear.rebound_stop.clearance``), front axle first."""
+    return tuple(f"model.{a}.{p.split('.', 1)[1]}" for a in AXLES for p in ELEMENT_PARAMETERS)
 
 
 def _axle(corner: str) -> str:
@@ -261,9 +268,7 @@ def _pack(
         if name not in tires:
             KR += model.stiffness[name][:, None, None] * w[:, :, None] * w[:, None, :]
     WS = np.stack([model.coordinates[f"suspension_{c}"][0] for c in corners], axis=1)  # (B,nc,n)
-    wd = np.array(
-        [int(np.argmax(model.coordinates[t][0][0])) for t in tires], dtype=np.intp
-    )
+    wd = np.array([int(np.argmax(model.coordinates[t][0][0])) for t in tires], dtype=np.intp)
     k2 = np.stack([model.stiffness[t] for t in tires], axis=1)
     packed = [_corner(e, c, B) for e, c in zip(elements, c1, strict=True)]
     sizes = {

@@ -25,6 +25,7 @@ from app.engine.iso2631 import vibration_total
 from app.engine.ride._codegen import KernelSpec
 from app.engine.ride._coherence import Coherence, default_coherence
 from app.engine.ride._models import RideModelType
+from app.engine.ride._nonlinear import AXLES, RideNonlinearSetup, simulate_ride_nonlinear
 from app.engine.ride._roads import RideIso8608Road, RideProfileRoad, TrackSynthesis
 from app.engine.ride._simulate import simulate_ride
 from app.engine.ride._statespace import fused_kernel_spec, fused_system, kernel_spec, state_space
@@ -85,6 +86,13 @@ class RideProblem:
         Time step [s]; the grid is ``t_k = k·dt``, ``k = 0 .. N−1``, ``N = round(T/dt) + 1``.
     outputs : sequence of str, optional
         Outputs to simulate (default every output of the model).
+    nonlinear : RideNonlinearSetup, optional
+        The axles' nonlinear elements (:mod:`app.engine.ride._nonlinear`): their parameters
+        join the problem's (``model.front.damper.compression``, ...), the ``c1`` a damper
+        replaces leaves it, and every batch runs
+        :func:`~app.engine.ride._nonlinear.simulate_ride_nonlinear` (its result carries the
+        per-corner ``fractions``: airborne, on a stop). None: the linear model and its exact
+        kernel.
 
     Notes
     -----
@@ -109,8 +117,14 @@ class RideProblem:
         road: RideRoad,
         dt: float,
         outputs: Sequence[str] | None = None,
+        nonlinear: RideNonlinearSetup | None = None,
     ) -> None:
-        names = (*model.parameter_names, *road.parameters)
+        self.nonlinear = nonlinear
+        replaced = () if nonlinear is None else nonlinear.replaced
+        extra = () if nonlinear is None else nonlinear.parameters
+        own = tuple(p for p in model.parameter_names if p not in replaced)
+        self._model_parameters: tuple[str, ...] = (*own, *extra)
+        names = (*self._model_parameters, *road.parameters)
         missing = [p for p in names if p not in base]
         if missing:
             raise ValueError(f"base values missing for {missing}")
@@ -125,6 +139,9 @@ class RideProblem:
             raise ValueError(f"outputs must be distinct and at least one, got {list(outs)}")
         self.model = model
         self.base = {k: float(v) for k, v in base.items()}
+        # a damper replacing an axle's c1: the linear model is assembled without that damping
+        # (the element's force law acts instead), the placeholder is no parameter of the problem
+        self.base.update(dict.fromkeys(replaced, 0.0))
         model.check(self.base)
         self.dt = float(dt)
         if not (np.isfinite(self.dt) and self.dt > 0.0):
@@ -158,8 +175,9 @@ class RideProblem:
     # ------------------------------------------------------------------ protocol
     @property
     def parameter_names(self) -> tuple[str, ...]:
-        """Every parameter path the problem accepts."""
-        return (*self.model.parameter_names, *self.road.parameters)
+        """Every parameter path the problem accepts (with elements: theirs, without the
+        ``c1`` a damper replaces)."""
+        return (*self._model_parameters, *self.road.parameters)
 
     @property
     def corners(self) -> tuple[str, ...]:
@@ -315,6 +333,28 @@ class RideProblem:
         threads: int,
     ) -> SimulationResult:
         rows, index, scale = self.road_rows(values)
+        if self.nonlinear is not None:
+            if weighted_rms:
+                raise ValueError(
+                    "the weighted RMS accelerations are not available with nonlinear elements"
+                )
+            setup = self.nonlinear
+            undamped = {**values, **{f"model.{a}.c1": 0.0 * values[f"model.{a}.c1"] for a in AXLES}}
+            res = simulate_ride_nonlinear(
+                self.model.build(undamped),
+                setup.elements(values),
+                self.outputs,
+                rows,
+                self.dt,
+                c1={a: values[f"model.{a}.c1"] for a in AXLES if setup.of(a).uses_c1},
+                g=values["model.g"],
+                road_index=index,
+                road_scale=scale,
+                envelope=envelope,
+                histories=histories,
+                threads=threads,
+            )
+            return replace(res, output_units=self.model.output_units)
         res = simulate_ride(
             self.model.build(values),
             self.outputs,

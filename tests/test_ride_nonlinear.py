@@ -1,0 +1,515 @@
+"""The ride models' nonlinear corner elements (app.engine.ride._nonlinear) against independent
+references.
+
+* ``solve_ivp`` (DOP853, rtol 1e-10, restarted at every road sample, the road linear in
+  between) on equations of motion written here force by force (:func:`rhs`): a half car and a
+  full car with a unilateral tire, a bilinear damper and both stops on every axle, on a rough
+  road that lifts a wheel off and hits both stops; every output's extremes and RMS within 1e-6
+  of its range.
+* The linear limit: every element out of reach (stops far away, equal bump and rebound
+  damping, a linear tire) gives :func:`app.engine.ride.simulate_ride`'s linear result to 1e-9
+  of each output's range.
+* Determinism (thread count, batch composition) and bad input.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+from scipy.integrate import solve_ivp
+
+from app.analysis import run_analysis
+from app.analysis.problem import build_problem
+from app.contract import catalog
+from app.contract.presets import load_preset
+from app.contract.spec import parse_spec
+from app.engine.nonlinear import ADAMS_STOP_TABLE, Damper, Elements, NonlinearSetup, Stop
+from app.engine.ride import (
+    RideModelType,
+    RideNonlinearSetup,
+    RideProblem,
+    full_car,
+    half_car,
+    simulate_ride,
+    simulate_ride_nonlinear,
+)
+from tests.test_ride_models import FULL, HALF
+
+FloatArray = NDArray[np.float64]
+DT = 1e-3
+N = 1201
+#: Per axle: compression and rebound damping [N s/m] (per corner: the full car's values; the
+#: half car's axle takes twice), bump and rebound clearances [m].
+ELEMENTS = {
+    "front": (900.0, 2600.0, 0.030, 0.022),
+    "rear": (1100.0, 3000.0, 0.028, 0.020),
+}
+
+
+def _stop_force(p: float) -> float:
+    """The ADAMS stop table at penetration ``p`` (zero below contact, last slope beyond)."""
+    if p <= 0.0:
+        return 0.0
+    xs, ys = np.array(ADAMS_STOP_TABLE).T
+    if p <= xs[-1]:
+        return float(np.interp(p, xs, ys))
+    return float(ys[-1] + (ys[-1] - ys[-2]) / (xs[-1] - xs[-2]) * (p - xs[-1]))
+
+
+def geometry(model: RideModelType, p: Mapping[str, float]) -> list[tuple[str, str, float, float]]:
+    """``(corner, axle, x, y)`` of each wheel."""
+    a, b = p["model.a"], p["model.b"]
+    if model.name == "half_car":
+        return [("front", "front", a, 0.0), ("rear", "rear", -b, 0.0)]
+    h = 0.5 * p["model.track"]
+    return [
+        ("front_left", "front", a, h),
+        ("front_right", "front", a, -h),
+        ("rear_left", "rear", -b, h),
+        ("rear_right", "rear", -b, -h),
+    ]
+
+
+def static_loads(model: RideModelType, p: Mapping[str, float]) -> dict[str, float]:
+    """Each corner's static tire load [N]: the body's weight split by the levers (and equally
+    left and right), plus the wheel's."""
+    g, a, b = p["model.g"], p["model.a"], p["model.b"]
+    share = {"front": b / (a + b), "rear": a / (a + b)}
+    per_axle = 1.0 if model.name == "half_car" else 0.5
+    return {
+        c: p["model.m1"] * g * share[axle] * per_axle + p[f"model.{axle}.m2"] * g
+        for c, axle, _, _ in geometry(model, p)
+    }
+
+
+def rhs(
+    model: RideModelType,
+    p: Mapping[str, float],
+    elements: Mapping[str, tuple[float, float, float, float]],
+    x: FloatArray,
+    u: FloatArray,
+) -> tuple[FloatArray, dict[str, float]]:
+    """Newton's laws of the car with the elements, positions from static equilibrium: state
+    ``x = [z, θ, (φ), wheels..., then their rates]``, road heights ``u`` per corner. Returns the
+    state's rate and the outputs by name (accelerations, working spaces, road holdings, tire
+    and contact forces)."""
+    full = model.name == "full_car"
+    geo = geometry(model, p)
+    nb = 3 if full else 2
+    n = nb + len(geo)
+    q, qd = x[:n], x[n:]
+    z, th = q[0], q[1]
+    phi = q[2] if full else 0.0
+    zd, thd = qd[0], qd[1]
+    phid = qd[2] if full else 0.0
+    loads = static_loads(model, p)
+    scale = 2.0 if model.name == "half_car" else 1.0
+    acc = np.zeros(n)
+    out: dict[str, float] = {}
+    delta = {}
+    fz = fth = fphi = 0.0
+    for m, (c, axle, xc, yc) in enumerate(geo):
+        cc, cr, gap_b, gap_r = elements[axle]
+        d = z - xc * th + yc * phi - q[nb + m]
+        v = zd - xc * thd + yc * phid - qd[nb + m]
+        delta[c] = d
+        damper = (cc if v < 0.0 else cr) * scale * v
+        f = p[f"model.{axle}.k1"] * d + damper - _stop_force(-d - gap_b) + _stop_force(d - gap_r)
+        tire = max(p[f"model.{axle}.k2"] * (u[m] - q[nb + m]), -loads[c])
+        fz -= f
+        fth += xc * f
+        fphi -= yc * f
+        acc[nb + m] = f + tire
+        out[f"{c}_working_space"] = d
+        out[f"{c}_road_holding"] = q[nb + m] - u[m]
+        out[f"{c}_tire_force"] = tire
+        out[f"{c}_contact_force"] = loads[c] + tire
+    if full:
+        h = 0.5 * p["model.track"]
+        for axle in ("front", "rear"):
+            bar = p[f"model.{axle}.k_arb"] * (delta[f"{axle}_left"] - delta[f"{axle}_right"])
+            fphi -= bar * 2.0 * h
+            acc[nb + [c for c, *_ in geo].index(f"{axle}_left")] += bar
+            acc[nb + [c for c, *_ in geo].index(f"{axle}_right")] -= bar
+    acc[0] = fz / p["model.m1"]
+    acc[1] = fth / p["model.Iy"]
+    if full:
+        acc[2] = fphi / p["model.Ix"]
+    for m, (_, axle, _, _) in enumerate(geo):
+        acc[nb + m] /= p[f"model.{axle}.m2"]
+    out["acceleration"] = acc[0]
+    out["pitch_acceleration"] = acc[1]
+    if full:
+        out["roll_acceleration"] = acc[2]
+    return np.concatenate([qd, acc]), out
+
+
+def reference(
+    model: RideModelType,
+    p: Mapping[str, float],
+    elements: Mapping[str, tuple[float, float, float, float]],
+    road: FloatArray,
+) -> dict[str, FloatArray]:
+    """Every output's samples: solve_ivp restarted at every sample, the road per corner
+    ``road`` (n_corners, N) linear in between, from rest at static equilibrium (road 0)."""
+    nc = road.shape[0]
+    n = (3 if model.name == "full_car" else 2) + nc
+    x = np.zeros(2 * n)
+    hist: dict[str, list[float]] = {}
+    for k in range(road.shape[1]):
+        u0 = road[:, k]
+        _, out = rhs(model, p, elements, x, u0)
+        for name, val in out.items():
+            hist.setdefault(name, []).append(val)
+        if k == road.shape[1] - 1:
+            break
+        u1 = road[:, k + 1]
+        sol = solve_ivp(
+            lambda t, y, a, b: rhs(model, p, elements, y, a + (b - a) * (t / DT))[0],
+            (0.0, DT),
+            x,
+            method="DOP853",
+            rtol=1e-10,
+            atol=1e-13,
+            args=(u0, u1),
+        )
+        x = sol.y[:, -1]
+    return {k: np.asarray(v) for k, v in hist.items()}
+
+
+def rough_road(nc: int, seed: int) -> FloatArray:
+    """Road heights per corner [m], from 0: a 30 mm bump and dip at 1.6 Hz on the axles out of
+    phase (both stops), and 8-14 Hz waves of 8 mm (wheel hop to lift-off)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(N) * DT
+    rows = []
+    for m in range(nc):
+        y = 0.03 * np.sin(2.0 * np.pi * 1.6 * t + (np.pi if m >= nc // 2 else 0.0) + 0.3 * m)
+        for f in rng.uniform(8.0, 14.0, 3):
+            y += 0.008 * np.sin(2.0 * np.pi * f * t + rng.uniform(0, 2 * np.pi))
+        rows.append(y - y[0])
+    return np.asarray(rows)
+
+
+def _values(model: RideModelType, m1: FloatArray) -> dict[str, FloatArray]:
+    base = FULL if model.name == "full_car" else HALF
+    return {k: np.full(m1.shape, v) for k, v in base.items()} | {"model.m1": m1}
+
+
+def _elements(model: RideModelType, clearances: bool = True) -> dict[str, Elements]:
+    scale = 2.0 if model.name == "half_car" else 1.0
+    out = {}
+    for axle, (cc, cr, gb, gr) in ELEMENTS.items():
+        out[axle] = Elements(
+            tire="unilateral",
+            damper=Damper.bilinear(cc * scale, cr * scale),
+            bump_stop=Stop(np.array([gb])) if clearances else None,
+            rebound_stop=Stop(np.array([gr])) if clearances else None,
+        )
+    return out
+
+
+def _without_damping(model: RideModelType, values: Mapping[str, FloatArray]) -> object:
+    return model.build({**values, "model.front.c1": 0.0 * values["model.front.c1"],
+                        "model.rear.c1": 0.0 * values["model.rear.c1"]})  # fmt: skip
+
+
+@pytest.mark.parametrize("model", [half_car(), full_car()], ids=lambda m: m.name)
+def test_matches_solve_ivp_with_lift_off_and_both_stops(model: RideModelType) -> None:
+    m1 = np.array([1380.0, 1520.0])
+    values = _values(model, m1)
+    nc = len(model.corners)
+    road = rough_road(nc, seed=3)
+    outs = model.output_names
+    res = simulate_ride_nonlinear(
+        _without_damping(model, values),  # type: ignore[arg-type]
+        _elements(model),
+        outs,
+        road,
+        DT,
+        road_index=np.arange(nc)[None, :].repeat(m1.size, 0),
+        histories=True,
+    )
+    fr = res.fractions
+    assert fr is not None
+    # the road engages every element: some wheel lifts off, both stops are hit
+    for state in ("airborne", "bump_stop", "rebound_stop"):
+        assert max(float(fr[f"{c}_{state}"].max()) for c in model.corners) > 0.005, state
+    for b in range(m1.size):
+        p = {k: float(v[b]) for k, v in values.items()}
+        ref = reference(model, p, ELEMENTS, road)
+        for o in outs:
+            span = float(ref[o].max() - ref[o].min())
+            assert span > 0.0
+            tol = 1e-6 * span
+            assert abs(res.maximum[o][b] - ref[o].max()) <= tol, (o, "max")
+            assert abs(res.minimum[o][b] - ref[o].min()) <= tol, (o, "min")
+            dyn = ref[o] - static_loads(model, p)[o[: -len("_contact_force")]] if (
+                o.endswith("_contact_force")) else ref[o]  # fmt: skip
+            assert abs(res.rms[o][b] - np.sqrt(np.mean(dyn**2))) <= tol, (o, "rms")
+        # the shares of the samples airborne agree with the reference's contact force
+        for c in model.corners:
+            raw = ref[f"{c}_contact_force"] <= 1e-9 * span
+            assert abs(fr[f"{c}_airborne"][b] - raw.mean()) <= 3.0 / N, c
+
+
+@pytest.mark.parametrize("model", [half_car(), full_car(seat=True)], ids=lambda m: m.name)
+def test_linear_limit_is_the_linear_simulation(model: RideModelType) -> None:
+    from tests.test_ride_models import base_values
+
+    rng = np.random.default_rng(5)
+    B = 37
+    base = base_values(model)
+    values = {k: np.full(B, v) for k, v in base.items() if k in model.parameter_names}
+    values["model.m1"] = rng.uniform(1300.0, 1600.0, B)
+    values["model.front.c1"] = rng.uniform(2000.0, 2800.0, B)
+    nc = len(model.corners)
+    road = rough_road(nc, seed=8) * 0.5
+    index = np.arange(nc)[None, :].repeat(B, 0)
+    outs = model.output_names
+    ref = simulate_ride(model.build(values), outs, road, DT, road_index=index, envelope=True)
+    far = Stop(np.array([1.0]))
+    elements = {
+        axle: Elements(
+            tire="linear",
+            damper=Damper.bilinear(values[f"model.{axle}.c1"], values[f"model.{axle}.c1"]),
+            bump_stop=far,
+            rebound_stop=far,
+        )
+        for axle in ("front", "rear")
+    }
+    res = simulate_ride_nonlinear(
+        _without_damping(model, values), elements, outs, road, DT,  # type: ignore[arg-type]
+        road_index=index, envelope=True,
+    )  # fmt: skip
+    for o in outs:
+        span = float(ref.maximum[o].max() - ref.minimum[o].min())
+        for got, want in (
+            (res.maximum[o], ref.maximum[o]),
+            (res.minimum[o], ref.minimum[o]),
+            (res.rms[o], ref.rms[o]),
+        ):
+            np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-9 * span, err_msg=o)
+        assert res.envelope_max is not None and ref.envelope_max is not None
+        np.testing.assert_allclose(
+            res.envelope_max[o], ref.envelope_max[o], rtol=0.0, atol=1e-9 * span
+        )
+        np.testing.assert_array_equal(res.argmax_time[o], ref.argmax_time[o])
+
+
+def test_results_do_not_depend_on_threads_or_batch() -> None:
+    model = full_car()
+    rng = np.random.default_rng(2)
+    B = 70
+    values = _values(model, rng.uniform(1300.0, 1600.0, B))
+    road = rough_road(4, seed=3)
+    index = np.arange(4)[None, :].repeat(B, 0)
+    m0 = _without_damping(model, values)
+    el = _elements(model)
+    one = simulate_ride_nonlinear(m0, el, model.output_names, road, DT, road_index=index,  # type: ignore[arg-type]
+                                  threads=1, envelope=True)  # fmt: skip
+    two = simulate_ride_nonlinear(m0, el, model.output_names, road, DT, road_index=index,  # type: ignore[arg-type]
+                                  threads=2, envelope=True)  # fmt: skip
+    sub = {k: v[40:45] for k, v in values.items()}
+    part = simulate_ride_nonlinear(
+        _without_damping(model, sub), el, model.output_names, road, DT,  # type: ignore[arg-type]
+        road_index=index[40:45],
+    )  # fmt: skip
+    for o in model.output_names:
+        np.testing.assert_array_equal(one.maximum[o], two.maximum[o])
+        np.testing.assert_array_equal(one.rms[o], two.rms[o])
+        assert one.envelope_max is not None and two.envelope_max is not None
+        np.testing.assert_array_equal(one.envelope_max[o], two.envelope_max[o])
+        np.testing.assert_array_equal(one.maximum[o][40:45], part.maximum[o])
+        np.testing.assert_array_equal(one.minimum[o][40:45], part.minimum[o])
+
+
+def test_setup_names_the_axle_parameters() -> None:
+    setup = RideNonlinearSetup(
+        {
+            "front": NonlinearSetup(
+                tire="unilateral", damper="bilinear", bump_table=ADAMS_STOP_TABLE
+            ),
+            "rear": NonlinearSetup(damper="degressive", rebound_table=ADAMS_STOP_TABLE),
+        }
+    )
+    assert setup.parameters == (
+        "model.front.damper.compression",
+        "model.front.damper.rebound",
+        "model.front.bump_stop.clearance",
+        "model.rear.damper.compression",
+        "model.rear.damper.rebound",
+        "model.rear.damper.compression_degressivity",
+        "model.rear.damper.rebound_degressivity",
+        "model.rear.rebound_stop.clearance",
+    )
+    assert setup.replaced == ("model.front.c1", "model.rear.c1")
+    assert setup.names == (
+        "model.front.tire",
+        "model.front.damper",
+        "model.front.bump_stop",
+        "model.rear.damper",
+        "model.rear.rebound_stop",
+    )
+    values = dict.fromkeys(setup.parameters, np.array([0.5, 0.6]))
+    el = setup.elements(values)
+    assert el["front"].tire == "unilateral" and el["rear"].tire == "linear"
+    assert el["front"].bump_stop is not None and el["front"].rebound_stop is None
+    np.testing.assert_array_equal(el["rear"].rebound_stop.clearance, [0.5, 0.6])  # type: ignore[union-attr]
+    with pytest.raises(ValueError, match="axles"):
+        RideNonlinearSetup({"middle": NonlinearSetup()})
+
+
+def test_bad_input_is_refused() -> None:
+    model = half_car()
+    values = _values(model, np.array([1400.0]))
+    m0 = _without_damping(model, values)
+    road = np.zeros((2, 11))
+    with pytest.raises(ValueError, match="outputs"):
+        simulate_ride_nonlinear(m0, _elements(model), ["nope"], road, DT)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="axles"):
+        simulate_ride_nonlinear(m0, {"front": Elements()}, ["acceleration"], road, DT)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="c1"):
+        simulate_ride_nonlinear(  # type: ignore[arg-type]
+            m0, {"front": Elements(), "rear": Elements()}, ["acceleration"], road, DT
+        )
+    with pytest.raises(ValueError, match="theta"):
+        simulate_ride_nonlinear(m0, _elements(model), ["acceleration"], road, DT, theta=0.0)  # type: ignore[arg-type]
+
+
+# ----------------------------------------------------------------------------- the spec
+
+
+def _half_car_spec() -> dict[str, Any]:
+    """The half-car preset with elements on both axles (a small budget, a 1 s road)."""
+    data = copy.deepcopy(load_preset("half-car"))
+    data["optimizer"].update(points=4, max_iterations=4)
+    data["monte_carlo"]["samples"] = 8
+    data["analysis"] = {
+        "modes": ["history", "envelope"],
+        "statistics": ["extremes", "airborne_fraction"],
+        "envelope_pool": 8,
+    }
+    data["road"]["duration"] = 1.0
+    data["road"]["G0"] = 4096e-6  # class E: the wheels lift off
+    front, rear = data["model"]["front"], data["model"]["rear"]
+    del front["c1"]
+    front["tire"] = "unilateral"
+    front["damper"] = {"compression": 1500.0, "rebound": _tri(4000.0, 4500.0, 5000.0)}
+    rear["tire"] = "unilateral"
+    rear["bump_stop"] = {"clearance": _tri(0.03, 0.04, 0.05)}
+    rear["rebound_stop"] = {"clearance": 0.03}
+    data["outputs"] = ["acceleration", "front_contact_force", "rear_working_space"]
+    data["limits"] = [
+        {
+            "name": "front lift-off",
+            "output": "front_contact_force",
+            "statistic": "airborne_fraction",
+            "upper": 0.0,
+        }
+    ]
+    return data
+
+
+def _tri(lo: float, peak: float, hi: float) -> dict[str, Any]:
+    return {"type": "triangular", "lower": lo, "peak": peak, "upper": hi}
+
+
+def test_axle_elements_parse_name_their_parameters_and_refuse_the_spectral_mode() -> None:
+    spec = parse_spec(_half_car_spec())
+    assert spec.model.nonlinear_elements == (
+        "model.front.tire",
+        "model.front.damper",
+        "model.rear.tire",
+        "model.rear.bump_stop",
+        "model.rear.rebound_stop",
+    )
+    params = spec.parameters()
+    assert "model.front.c1" not in params and params["model.rear.c1"].peak == 3240.0
+    assert set(spec.uncertain_parameters()) >= {
+        "model.front.damper.rebound",
+        "model.rear.bump_stop.clearance",
+    }
+    for path in ("model.front.damper.rebound", "model.rear.bump_stop.clearance"):
+        entry = catalog.parameter(path)
+        assert entry.unit == ("N s/m" if "damper" in path else "m")
+    assert "front_contact_force.airborne_fraction" in spec.history_targets()
+    problem = build_problem(spec)
+    assert isinstance(problem, RideProblem) and problem.nonlinear is not None
+    assert "model.front.c1" not in problem.parameter_names
+    assert "model.front.damper.rebound" in problem.parameter_names
+    data = _half_car_spec()
+    data["analysis"]["modes"] = ["spectral"]
+    data["limits"] = []
+    with pytest.raises(ValueError, match=r"spectral mode is linear.*model\.front\.tire"):
+        parse_spec(data)
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda m: m["front"].update(c1=2000.0), "model.front.c1 and model.front.damper"),
+        (lambda m: m["rear"].pop("c1"), r"model.rear.c1: field required"),
+        (lambda m: m["rear"]["bump_stop"].update(clearance=0.0), "clearance must be > 0"),
+        (
+            lambda m: m["front"].update(damper={"compression": -1.0, "rebound": 10.0}),
+            "compression must be positive",
+        ),
+        (lambda m: m["rear"].update(tire="sticky"), "tire"),
+        (
+            lambda m: m["rear"]["rebound_stop"].update(table=[[0.0, 0.0], [0.01, -5.0]]),
+            "table",
+        ),
+    ],
+)
+def test_bad_axle_elements_are_refused_naming_the_field(edit: Any, message: str) -> None:
+    data = _half_car_spec()
+    edit(data["model"])
+    with pytest.raises(ValueError, match=message):
+        parse_spec(data)
+
+
+def test_ride_specs_without_elements_dump_as_before() -> None:
+    for name in ("half-car", "full-car"):
+        data = load_preset(name)
+        spec = parse_spec(data)
+        assert spec.model.nonlinear_elements == ()
+        dumped = spec.model_dump(mode="json")["model"]
+        for axle in ("front", "rear"):
+            assert set(dumped[axle]) == set(data["model"][axle]) | (
+                {"k_arb"} if name == "full-car" else set()
+            )
+        assert build_problem(spec).nonlinear is None  # type: ignore[union-attr]
+
+
+def test_a_half_car_with_elements_runs_end_to_end() -> None:
+    """The analysis of the half car with elements: bounds nested in α, the front contact
+    force's minimum 0 while airborne (the unilateral tire), the airborne share bounded in
+    [0, 1] with the lift-off limit's possibility from it, the bounds' corner points re-run
+    through the problem."""
+    spec = parse_spec(_half_car_spec())
+    result = run_analysis(spec)
+    outs = result.outputs
+    contact = outs["front_contact_force"]
+    assert all(b.lower >= -1e-9 for b in contact.history)
+    assert min(b.lower for b in contact.history) == pytest.approx(0.0, abs=1e-9)
+    shares = contact.airborne_fraction
+    assert shares and all(0.0 <= b.lower <= b.upper <= 1.0 for b in shares)
+    by_alpha = sorted(shares, key=lambda b: b.alpha)
+    for lo, hi in itertools.pairwise(by_alpha):
+        assert lo.lower <= hi.lower + 1e-12 and hi.upper <= lo.upper + 1e-12
+    (lift,) = result.limits
+    assert lift.possibility > 0.0
+    assert outs["acceleration"].envelope
+    # the upper bound's input point, simulated again, gives the bound
+    problem = build_problem(spec)
+    top = max(outs["acceleration"].history, key=lambda b: b.upper)
+    point = {k: [v] for k, v in top.argmax.items() if k in problem.parameter_names}
+    res = problem.simulate(point)
+    assert res.maximum["acceleration"][0] == pytest.approx(top.upper, rel=1e-9)
