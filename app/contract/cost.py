@@ -165,6 +165,11 @@ KERNEL_SHARE_OF_STEP: float = 0.55
 NONLINEAR_STEP_COST: float = 25.0
 """The quarter car's kernel cost with nonlinear elements engaged, relative to the linear kernel
 (benchmarks/bench_nonlinear.py: its RK4 substeps against the exact linear step, ~25 times)."""
+RIDE_NONLINEAR_STEP_FACTOR: float = 100.0
+"""A ride model's kernel cost with nonlinear elements engaged, relative to its own linear kernel
+(benchmarks/bench_ride_nonlinear.py: 80 to 150 times on a road that keeps a wheel airborne or
+on a stop a quarter of the time; RK4 substeps on 7 or 8 degrees of freedom against the exact
+linear step)."""
 KERNEL_SHARE_OF_SPECTRAL: float = 0.65
 """The same for a spectral evaluation (the bare statistics' 6.1e4 per second against the run's
 4e4)."""
@@ -430,7 +435,11 @@ def estimate_cost(spec: Spec) -> Cost:
         items=tuple(items),
         time_domain_parallel=max(1, td_parts),
         step_cost=(
-            NONLINEAR_STEP_COST
+            (
+                NONLINEAR_STEP_COST
+                if spec.model.type == "quarter_car"
+                else RIDE_NONLINEAR_STEP_FACTOR * model.step_cost
+            )
             if getattr(spec.model, "nonlinear_elements", ())
             else model.weighted_step_cost
             if weighted

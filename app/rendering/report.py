@@ -178,18 +178,28 @@ def _model_words(result: AnalysisResult) -> str:
     return words + _elements_words(model if isinstance(model, dict) else {})
 
 
-def _elements_words(model: dict[str, object]) -> str:
-    """The quarter car's nonlinear elements in words (``""`` for the linear one): which were
-    modelled, as the spec gives them."""
+def _element_parts(section: dict[str, object], where: str = "") -> list[str]:
+    """The nonlinear elements of a model section (the quarter car, a ride model's axle)."""
     parts = []
-    if model.get("tire") == "unilateral":
-        parts.append("a unilateral tire (lift-off)")
-    damper = model.get("damper")
+    if section.get("tire") == "unilateral":
+        parts.append(f"a unilateral tire{where} (lift-off)")
+    damper = section.get("damper")
     if isinstance(damper, dict):
-        parts.append(f"a {damper.get('type', 'bilinear')} damper")
+        parts.append(f"a {damper.get('type', 'bilinear')} damper{where}")
     for key, what in (("bump_stop", "a bump stop"), ("rebound_stop", "a rebound stop")):
-        if isinstance(model.get(key), dict):
-            parts.append(what)
+        if isinstance(section.get(key), dict):
+            parts.append(what + where)
+    return parts
+
+
+def _elements_words(model: dict[str, object]) -> str:
+    """The nonlinear elements in words (``""`` for a linear model): which were modelled, as
+    the spec gives them (a ride model's per axle)."""
+    parts = _element_parts(model)
+    for axle in ("front", "rear"):
+        section = model.get(axle)
+        if isinstance(section, dict):
+            parts += _element_parts(section, f" at the {axle}")
     if not parts:
         return ""
     return " with " + ", ".join(parts[:-1]) + (" and " if len(parts) > 1 else "") + parts[-1]

@@ -473,8 +473,11 @@ class RideModelType:
         """The static load of each corner's tire ``(B,)`` [N] (its contact force at rest on a flat
         road): from the model's static equilibrium under ``model.g`` — for the body alone the
         front share ``b/(a + b)`` of its weight, plus the seat's weight by its lever and the
-        unsprung weights; the left/right split of an off-centre seat follows the stiffnesses."""
-        v = self.check(values)
+        unsprung weights; the left/right split of an off-centre seat follows the stiffnesses.
+        The damping does not enter the statics: an axle's ``c1`` may be left out (a nonlinear
+        damper in its place)."""
+        undamped = {f"model.{a}.c1": 0.0 for a in ("front", "rear")}
+        v = self.check({**undamped, **values})
         model = self.build(v)
         return {c: model.static_force(f"tire_{c}", v["model.g"]) for c in self.corners}
 

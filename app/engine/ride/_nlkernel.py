@@ -18,13 +18,17 @@ Integration per road sample interval and lane, as the quarter car's kernel
 (:mod:`app.engine.nonlinear._kernel`): the exact first-order-hold step of the linear model
 when the lane's dampers are linear and no stop or lift-off can be reached within the interval
 (a margin ``dt·(2|rate| + dt·(2|accel| + 100))`` on every gap), else ``n = ceil(dt·λ/θ)``
-classical RK4 substeps, each split at the first predicted kink over all corners (a damper
-knot, a degressive damper's ``v = 0``, lift-off or touch-down, a stop knot; the first zero of
-the switching function's quadratic extrapolation from its value, rate and acceleration at the
-substep's start, linear for the damper knots) or in halves. ``λ`` is the linear model's largest rate
-(``sqrt(ρ(M⁻¹K)) + ρ(M⁻¹C_max)``, per variant) plus ``sqrt(k_stop·w_c·M⁻¹·w_c)`` of the stops in
-reach. Every lane is computed from its own data only (lanes with fewer substeps take
-zero-length steps), so results do not depend on the batch or the thread count.
+classical RK4 substeps. A substep is up to three RK4 steps, each ending at the first predicted
+kink over all corners in what remains of the substep (a damper knot, a degressive damper's
+``v = 0``, lift-off or touch-down, a stop knot; the first zero of the switching function's
+quadratic extrapolation from its value, rate and acceleration at the step's start, linear for
+the damper knots): without a kink the substep is taken in halves, after a kink the next kink
+is sought in the rest, the third step takes what is left. So RK4 rarely steps over a kink of
+its right-hand side (one per corner and substep where several corners switch at once).
+``λ`` is the linear model's largest rate (``sqrt(ρ(M⁻¹K)) + ρ(M⁻¹C_max)``, per variant) plus
+``sqrt(k_stop·w_c·M⁻¹·w_c)`` of the stops in reach. Every lane is computed from its own data
+only (lanes with fewer substeps take zero-length steps), so results do not depend on the batch
+or the thread count.
 """
 
 from __future__ import annotations
@@ -71,7 +75,7 @@ _FAR = 1.0e30
 
 
 @njit(inline="always")
-def _deriv(cf, lay, KN, nk, deg, wd, n, nc, stops_on, X, U0, U1, T, inv_dt, D, S, V, TF, F, G):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _deriv(cf, lay, KN, nk, deg, wd, sp, n, nc, stops_on, X, U0, U1, T, inv_dt, D, S, V, TF, F, G):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Right-hand side at states ``X`` (2n, W) and lane times ``T`` into ``D`` (2n, W); per
     corner the working space ``S``, its rate ``V``, the dynamic tire force ``TF`` and the
     suspension element force ``F`` (nc, W); ``G`` (n, W) scratch."""
@@ -80,15 +84,27 @@ def _deriv(cf, lay, KN, nk, deg, wd, n, nc, stops_on, X, U0, U1, T, inv_dt, D, S
     for i in range(n):
         for j in range(W):
             G[i, j] = 0.0
-    for i in range(n):
-        for m in range(n):
-            for j in range(W):
-                G[i, j] -= cf[oKR + i * n + m, j] * X[m, j] + cf[oCR + i * n + m, j] * X[n + m, j]
+    # the non-zero entries of K_r and C_r, then each corner's of w_c (``sp``: the kernel's
+    # ``structure``)
+    nkr = sp[0]
+    for p in range(nkr):
+        i = sp[1 + 2 * p]
+        m = sp[2 + 2 * p]
+        for j in range(W):
+            G[i, j] -= cf[oKR + i * n + m, j] * X[m, j]
+    ocr = 1 + 2 * nkr
+    for p in range(sp[ocr]):
+        i = sp[ocr + 1 + 2 * p]
+        m = sp[ocr + 2 + 2 * p]
+        for j in range(W):
+            G[i, j] -= cf[oCR + i * n + m, j] * X[n + m, j]
+    ows = ocr + 1 + 2 * sp[ocr]
     for c in range(nc):
         for j in range(W):
             s = 0.0
             v = 0.0
-            for m in range(n):
+            for tq in range(sp[ows + c * (n + 1)]):
+                m = sp[ows + c * (n + 1) + 1 + tq]
                 w = cf[oWS + c * n + m, j]
                 s += w * X[m, j]
                 v += w * X[n + m, j]
@@ -115,7 +131,8 @@ def _deriv(cf, lay, KN, nk, deg, wd, n, nc, stops_on, X, U0, U1, T, inv_dt, D, S
             for i in range(nk[c, 2]):
                 for j in range(W):
                     F[c, j] += KN[c, 5, i, j] * max(0.0, S[c, j] - KN[c, 4, i, j])
-        for m in range(n):
+        for tq in range(sp[ows + c * (n + 1)]):
+            m = sp[ows + c * (n + 1) + 1 + tq]
             for j in range(W):
                 G[m, j] -= F[c, j] * cf[oWS + c * n + m, j]
         for j in range(W):
@@ -171,6 +188,7 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
     nk,
     deg,
     wd,
+    sp,
     dims,
     out_kind,
     out_idx,
@@ -192,7 +210,9 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
 ):  # pragma: no cover - compiled
     """Run the batch: packed rows ``P`` (B, lay[L_SIZE]) (:mod:`._nonlinear` packs them), knots
     ``kn`` (B, nc, 6, K) with counts ``nk`` (nc, 3) = (damper, bump, rebound), ``deg`` (nc,)
-    degressive dampers, ``wd`` (nc,) each corner's wheel degree of freedom, ``dims`` = (n, nc);
+    degressive dampers, ``wd`` (nc,) each corner's wheel degree of freedom, ``sp`` the
+    structure (``[n_K, (i, m)..., n_C, (i, m)..., then per corner n_w, m... (n slots)]``: the
+    non-zero entries of ``K_r``, ``C_r`` and each ``w_c``), ``dims`` = (n, nc);
     the outputs ``out_kind``/``out_idx`` (ny,); each corner's road row ``rows`` (B, nc) of
     ``road`` (R, N) times ``scale`` (B, nc). Results: ``red_f`` (B, 3·ny) = max, min, sum of
     squares (a contact force's of its dynamic part), ``red_i`` (B, 2·ny) first indices,
@@ -210,6 +230,8 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
     inv_dt = 1.0 / dt
     n_chunks = (B + W - 1) // W
     oAD, oG0, oG1, oX0 = lay[L_AD], lay[L_G0], lay[L_G1], lay[L_X0]
+    ows = 1 + 2 * sp[0]
+    ows += 1 + 2 * sp[ows]
     oWS, oK2, oW, oUNI, _oIMS = lay[L_WS], lay[L_K2], lay[L_W], lay[L_UNI], lay[L_IMS]
     any_nl_damper = False
     for c in range(nc):
@@ -245,7 +267,8 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
         T = np.zeros(W)
         TS = np.empty(W)
         H = np.empty(W)
-        H2 = np.empty(W)
+        HH = np.empty(W)
+        REM = np.empty(W)
         TAU = np.empty(W)
         NS = np.empty(W, dtype=np.int64)
         Y = np.empty((ny, W))
@@ -294,7 +317,8 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
                     for j in range(W):
                         s = 0.0
                         v = 0.0
-                        for m in range(n):
+                        for tq in range(sp[ows + c * (n + 1)]):
+                            m = sp[ows + c * (n + 1) + 1 + tq]
                             w = cf[oWS + c * n + m, j]
                             s += w * X[m, j]
                             v += w * X[n + m, j]
@@ -303,7 +327,7 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
                         nr = nk[c, 2] > 0 and s - KN[c, 4, 0, j] + mg > 0.0
                         any_stop = any_stop or nb or nr
                 _deriv(
-                    cf, lay, KN, nk, deg, wd, n, nc, any_stop, X, U0, U1, T, inv_dt, D1, S, V,
+                    cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, X, U0, U1, T, inv_dt, D1, S, V,
                     TF, F, G,
                 )  # fmt: skip
                 k64 = np.int64(k)
@@ -366,7 +390,8 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
                         s = S[c, j]
                         v = V[c, j]
                         arel = 0.0
-                        for m in range(n):
+                        for tq in range(sp[ows + c * (n + 1)]):
+                            m = sp[ows + c * (n + 1) + 1 + tq]
                             arel += cf[oWS + c * n + m, j] * D1[n + m, j]
                         mg = dt * (2.0 * abs(v) + dt * (2.0 * abs(arel) + 100.0))
                         kst = 0.0
@@ -405,79 +430,97 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
                         H[j] = dt / ns if i < ns else 0.0
                     if i > 0:
                         _deriv(
-                            cf, lay, KN, nk, deg, wd, n, nc, any_stop, X, U0, U1, T, inv_dt, D1,
+                            cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, X, U0, U1, T, inv_dt, D1,
                             S, V, TF, F, G,
                         )  # fmt: skip
-                    # the first predicted kink in (0, H): linear extrapolation of each
-                    # switching function g (a crossing where g·g' < 0, at -g/g')
+                    # up to three RK4 steps per substep, each ending at the first predicted
+                    # kink in what remains of it (the quadratic or linear extrapolation of each
+                    # switching function, :func:`_crossing2`): without a kink in the first
+                    # search, halves; the third step takes what is left
                     for j in range(W):
-                        TAU[j] = _FAR
-                    if any_nl_damper:
-                        for c in range(nc):
-                            for j in range(W):
-                                g1 = 0.0
-                                for m in range(n):
-                                    g1 += cf[oWS + c * n + m, j] * D1[n + m, j]
-                                for i2 in range(nk[c, 0]):
-                                    _crossing(TAU, V[c, j] - KN[c, 0, i2, j], g1, j)
-                                if deg[c] != 0:
-                                    _crossing(TAU, V[c, j], g1, j)
-                    for c in range(nc):
-                        zw = wd[c]
-                        for j in range(W):
-                            if cf[oUNI + c, j] != 0.0:
-                                u = U0[c, j] + (U1[c, j] - U0[c, j]) * (T[j] * inv_dt)
-                                g = cf[oW + c, j] + cf[oK2 + c, j] * (u - X[zw, j])
-                                g1 = cf[oK2 + c, j] * (
-                                    (U1[c, j] - U0[c, j]) * inv_dt - X[n + zw, j]
-                                )
-                                g2 = -cf[oK2 + c, j] * D1[n + zw, j]
-                                _crossing2(TAU, g, g1, g2, j)
-                    if any_stop:
-                        for c in range(nc):
-                            for j in range(W):
-                                a = 0.0
-                                for m in range(n):
-                                    a += cf[oWS + c * n + m, j] * D1[n + m, j]
-                                TS[j] = a  # the working space's acceleration (scratch)
-                            for i2 in range(nk[c, 1]):
-                                for j in range(W):
-                                    g = -S[c, j] - KN[c, 2, i2, j]
-                                    _crossing2(TAU, g, -V[c, j], -TS[j], j)
-                            for i2 in range(nk[c, 2]):
-                                for j in range(W):
-                                    _crossing2(TAU, S[c, j] - KN[c, 4, i2, j], V[c, j], TS[j], j)
-                    for j in range(W):
-                        h = H[j]
-                        t = TAU[j]
-                        tau = t if (t > 0.02 * h and t < 0.98 * h) else 0.5 * h
-                        TAU[j] = tau
-                        H2[j] = h - tau
-                    # two RK4 steps: TAU, then H - TAU
-                    for half in range(2):
-                        HH = TAU if half == 0 else H2
-                        if half == 1:
+                        REM[j] = H[j]
+                    for split in range(3):
+                        if split > 0:
                             _deriv(
-                                cf, lay, KN, nk, deg, wd, n, nc, any_stop, X, U0, U1, T, inv_dt,
+                                cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, X, U0, U1, T, inv_dt,
                                 D1, S, V, TF, F, G,
                             )  # fmt: skip
+                        for j in range(W):
+                            TAU[j] = _FAR
+                        if any_nl_damper:
+                            for c in range(nc):
+                                for j in range(W):
+                                    g1 = 0.0
+                                    for tq in range(sp[ows + c * (n + 1)]):
+                                        m = sp[ows + c * (n + 1) + 1 + tq]
+                                        g1 += cf[oWS + c * n + m, j] * D1[n + m, j]
+                                    for i2 in range(nk[c, 0]):
+                                        _crossing(TAU, V[c, j] - KN[c, 0, i2, j], g1, j)
+                                    if deg[c] != 0:
+                                        _crossing(TAU, V[c, j], g1, j)
+                        for c in range(nc):
+                            zw = wd[c]
+                            for j in range(W):
+                                if cf[oUNI + c, j] != 0.0:
+                                    u = U0[c, j] + (U1[c, j] - U0[c, j]) * (T[j] * inv_dt)
+                                    g = cf[oW + c, j] + cf[oK2 + c, j] * (u - X[zw, j])
+                                    g1 = cf[oK2 + c, j] * (
+                                        (U1[c, j] - U0[c, j]) * inv_dt - X[n + zw, j]
+                                    )
+                                    g2 = -cf[oK2 + c, j] * D1[n + zw, j]
+                                    _crossing2(TAU, g, g1, g2, j)
+                        if any_stop:
+                            for c in range(nc):
+                                for j in range(W):
+                                    a = 0.0
+                                    for tq in range(sp[ows + c * (n + 1)]):
+                                        m = sp[ows + c * (n + 1) + 1 + tq]
+                                        a += cf[oWS + c * n + m, j] * D1[n + m, j]
+                                    TS[j] = a  # the working space's acceleration (scratch)
+                                for i2 in range(nk[c, 1]):
+                                    for j in range(W):
+                                        g = -S[c, j] - KN[c, 2, i2, j]
+                                        _crossing2(TAU, g, -V[c, j], -TS[j], j)
+                                for i2 in range(nk[c, 2]):
+                                    for j in range(W):
+                                        _crossing2(
+                                            TAU, S[c, j] - KN[c, 4, i2, j], V[c, j], TS[j], j
+                                        )
+                        need = False
+                        for j in range(W):
+                            r = REM[j]
+                            t = TAU[j]
+                            # a kink at the very start is the one just reached (split 0) or
+                            # the rest of one reached short (a refinement, later splits)
+                            kink = t > (0.02 if split == 0 else 0.001) * r and t < 0.98 * r
+                            if split == 0:
+                                step = t if kink else 0.5 * r
+                            elif split == 1:
+                                step = t if kink else r
+                            else:
+                                step = r
+                            HH[j] = step
+                            REM[j] = r - step
+                            need = need or step > 0.0
+                        if not need:
+                            break
                         _axpy(XS, X, HH, 0.5, D1, n2)
                         for j in range(W):
                             TS[j] = T[j] + 0.5 * HH[j]
                         _deriv(
-                            cf, lay, KN, nk, deg, wd, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
+                            cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
                             D2, S, V, TF, F, G,
                         )  # fmt: skip
                         _axpy(XS, X, HH, 0.5, D2, n2)
                         _deriv(
-                            cf, lay, KN, nk, deg, wd, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
+                            cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
                             D3, S, V, TF, F, G,
                         )  # fmt: skip
                         _axpy(XS, X, HH, 1.0, D3, n2)
                         for j in range(W):
                             TS[j] = T[j] + HH[j]
                         _deriv(
-                            cf, lay, KN, nk, deg, wd, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
+                            cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
                             D4, S, V, TF, F, G,
                         )  # fmt: skip
                         for q in range(n2):
@@ -485,8 +528,12 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
                                 X[q, j] += (HH[j] / 6.0) * (
                                     (D1[q, j] + D4[q, j]) + 2.0 * (D2[q, j] + D3[q, j])
                                 )
+                        more = False
                         for j in range(W):
                             T[j] = TS[j]
+                            more = more or REM[j] > 0.0
+                        if not more:
+                            break
                 # the exact linear step for the lanes that took no substep
                 for j in range(W):
                     if NS[j] == 0:

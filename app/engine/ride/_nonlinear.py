@@ -81,8 +81,10 @@ AXLES: Final[tuple[str, ...]] = ("front", "rear")
 #: The states whose share of the samples each corner reports (``<corner>_<state>``).
 RIDE_FRACTIONS: Final[tuple[str, ...]] = ("airborne", "bump_stop", "rebound_stop")
 #: RK4 substep control ``dt/n·λ <= θ`` (:mod:`._nlkernel`); the error it gives is measured
-#: against ``solve_ivp`` in tests/test_ride_nonlinear.py (below 1e-6 of every output's range).
-RIDE_THETA: Final[float] = 0.1
+#: against ``solve_ivp`` in tests/test_ride_nonlinear.py: at most 2.4e-7 of an output's range
+#: on a road keeping a wheel airborne or on a stop 20-34 % of the time (7e-7 at θ = 0.1, the
+#: quarter car's; 1.7e-8, the reference's own floor, at θ = 0.02).
+RIDE_THETA: Final[float] = 0.05
 _ACCELERATIONS: Final[dict[str, str]] = {
     "acceleration": "heave",
     "pitch_acceleration": "pitch",
@@ -251,9 +253,9 @@ def _pack(
     static: FloatArray,
     dt: float,
 ) -> tuple[FloatArray, NDArray[np.intp], FloatArray, NDArray[np.int64], NDArray[np.int64],
-           NDArray[np.intp]]:  # fmt: skip
+           NDArray[np.intp], NDArray[np.int64]]:  # fmt: skip
     """The kernel's packed rows ``P``, layout ``lay``, knots ``kn``, knot counts, degressive
-    flags and wheel degrees of freedom (:mod:`._nlkernel`)."""
+    flags, wheel degrees of freedom and structure ``sp`` (:mod:`._nlkernel`)."""
     B, n, nc = len(model), model.n_dofs, model.n_inputs
     n2 = 2 * n
     diag = np.diagonal(model.M, axis1=1, axis2=2)
@@ -330,7 +332,16 @@ def _pack(
                 kn[:, c, 2 * r, i] = e_i
                 kn[:, c, 2 * r + 1, i] = ds_i
     deg = np.array([1 if p.degressive else 0 for p in packed], dtype=np.int64)
-    return P, lay, kn, nk, deg, wd
+    # the structure: the non-zero entries of K_r, C_r and each w_c over the batch (the kernel
+    # skips the others: exact, a zero entry adds nothing)
+    sp: list[int] = []
+    for mat in (KR, model.C):
+        pairs = np.argwhere(np.any(mat != 0.0, axis=0))
+        sp += [len(pairs), *(int(v) for v in pairs.ravel())]
+    for c in range(nc):
+        cols = np.flatnonzero(np.any(WS[:, c, :] != 0.0, axis=0))
+        sp += [len(cols), *(int(v) for v in cols), *([0] * (n - len(cols)))]
+    return P, lay, kn, nk, deg, wd, np.asarray(sp, dtype=np.int64)
 
 
 def simulate_ride_nonlinear(
@@ -432,7 +443,7 @@ def simulate_ride_nonlinear(
         None if rates.get(_axle(c)) is None else _per_variant("c1", rates[_axle(c)], B)
         for c in corners
     ]
-    P, lay, kn, nk, deg, wd = _pack(model, per_corner, c1s, static, dt)
+    P, lay, kn, nk, deg, wd, sp = _pack(model, per_corner, c1s, static, dt)
     kind = np.empty(len(names), dtype=np.int64)
     idx = np.empty(len(names), dtype=np.int64)
     for q, name in enumerate(names):
@@ -459,7 +470,7 @@ def simulate_ride_nonlinear(
         numba.set_num_threads(n_threads)
     try:
         ride_nonlinear_kernel(
-            P, lay, kn, nk, deg, wd, dims, kind, idx, index, scale, table, dt, float(theta),
+            P, lay, kn, nk, deg, wd, sp, dims, kind, idx, index, scale, table, dt, float(theta),
             n_parts, bool(envelope), bool(histories), hist_slot, red_f, red_i, counts, env_f,
             env_i, hist,
         )  # fmt: skip

@@ -138,11 +138,11 @@ class RideProblem:
         if not outs or len(set(outs)) != len(outs):
             raise ValueError(f"outputs must be distinct and at least one, got {list(outs)}")
         self.model = model
-        self.base = {k: float(v) for k, v in base.items()}
+        self.base = {k: float(v) for k, v in base.items() if k not in replaced}
         # a damper replacing an axle's c1: the linear model is assembled without that damping
-        # (the element's force law acts instead), the placeholder is no parameter of the problem
-        self.base.update(dict.fromkeys(replaced, 0.0))
-        model.check(self.base)
+        # (the element's force law acts instead); the placeholder is no parameter of the problem
+        self._placeholders = dict.fromkeys(replaced, 0.0)
+        model.check({**self.base, **self._placeholders})
         self.dt = float(dt)
         if not (np.isfinite(self.dt) and self.dt > 0.0):
             raise ValueError(f"simulation.dt must be > 0 s, got {dt!r}")
@@ -164,7 +164,7 @@ class RideProblem:
                 )
             self._synthesis = TrackSynthesis(road, self.coherence, self.dt)
         self.road: RideRoad = road
-        generic = self.model.build(_generic_values(model, self.base))
+        generic = self.model.build(_generic_values(model, {**self.base, **self._placeholders}))
         self._spec: KernelSpec = kernel_spec(state_space(generic, self.outputs))
         self._weighted = list(model.weighted_outputs.items())
         self._wspec: KernelSpec = fused_kernel_spec(
@@ -189,7 +189,8 @@ class RideProblem:
         return np.arange(self.n_steps, dtype=np.float64) * self.dt
 
     def values(self, batch: Mapping[str, ArrayLike]) -> dict[str, FloatArray]:
-        """Every parameter as a ``(B,)`` array: the batch's, else the base value broadcast."""
+        """Every parameter as a ``(B,)`` array: the batch's, else the base value broadcast
+        (with elements, also a replaced ``c1`` as 0: the model is assembled without it)."""
         unknown = [k for k in batch if k not in self.base]
         if unknown:
             raise ValueError(f"unknown parameters {unknown}; known: {sorted(self.base)}")
@@ -198,12 +199,13 @@ class RideProblem:
         if len(sizes) > 1:
             raise ValueError(f"batch arrays differ in length: {sorted(sizes)}")
         (size,) = sizes
-        return {
+        out = {
             name: np.full(size, v)
             if name not in arrays
             else np.ascontiguousarray(arrays[name].ravel())
             for name, v in self.base.items()
         }
+        return out | {name: np.full(size, v) for name, v in self._placeholders.items()}
 
     def road_rows(
         self, values: Mapping[str, FloatArray], *, exact: bool = False
