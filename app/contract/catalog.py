@@ -380,7 +380,7 @@ def _axle_element_parameters(model: str, axle: str) -> tuple[Parameter, ...]:
         out.append(
             Parameter(
                 f"model.{axle}.{field}",
-                f"{axle}.{field}",
+                f"{axle}.{p.symbol}",
                 p.unit,
                 f"{axle} {p.label}",
                 (p.typical[0] * factor, p.typical[1] * factor),

@@ -299,6 +299,16 @@ def model_schematic(
     if model == "full_car":
         _plan(c, 620.0, seat, geo)
         width = 950
+    # the axles' optional nonlinear elements' parameters (app.contract.model_spec), a column
+    # per axle
+    c.caption(width + 10, _BODY_TOP - 40, "nonlinear elements", "start")
+    for k, axle in enumerate(("front", "rear")):
+        x = width + 10 + 120 * k
+        c.caption(x, _BODY_TOP - 20, axle, "start")
+        paths = [p for p in c.entries if p.startswith(f"model.{axle}.") and p.count(".") == 3]
+        for i, path in enumerate(paths):
+            c.label(x, _BODY_TOP + 8 + 28 * i, path)
+    width += 250
     c.caption(320, 14, f"{model.replace('_', ' ')}{' with a seat' if seat else ''}: side view")
     return c.svg(width, f"{model.replace('_', ' ')} model{' with a seat' if seat else ''}")
 
