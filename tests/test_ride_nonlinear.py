@@ -489,11 +489,14 @@ def test_ride_specs_without_elements_dump_as_before() -> None:
 
 
 def test_a_half_car_with_elements_runs_end_to_end() -> None:
-    """The analysis of the half car with elements: bounds nested in α, the front contact
-    force's minimum 0 while airborne (the unilateral tire), the airborne share bounded in
-    [0, 1] with the lift-off limit's possibility from it, the bounds' corner points re-run
-    through the problem."""
-    spec = parse_spec(_half_car_spec())
+    """The analysis of the half car with elements (history, envelope, influence, a lift-off
+    limit): the front contact force's minimum 0 while airborne (the unilateral tire), the
+    airborne share bounded in [0, 1] and nested in α, the lift-off limit's possibility from
+    it, every uncertain input's influence (the elements' among them), the upper bound's input
+    point re-run through the problem."""
+    data = _half_car_spec()
+    data["analysis"]["influence"] = True
+    spec = parse_spec(data)
     result = run_analysis(spec)
     outs = result.outputs
     contact = outs["front_contact_force"]
@@ -507,9 +510,53 @@ def test_a_half_car_with_elements_runs_end_to_end() -> None:
     (lift,) = result.limits
     assert lift.possibility > 0.0
     assert outs["acceleration"].envelope
+    # the influence of every uncertain input, the elements' among them
+    (entry, *_) = outs["acceleration"].influence
+    assert set(entry.shares) == set(spec.uncertain_parameters())
+    assert {"model.front.damper.rebound", "model.rear.bump_stop.clearance"} <= set(entry.shares)
+    assert sum(entry.shares.values()) == pytest.approx(1.0, abs=1e-9) or not any(
+        entry.shares.values()
+    )
     # the upper bound's input point, simulated again, gives the bound
     problem = build_problem(spec)
     top = max(outs["acceleration"].history, key=lambda b: b.upper)
     point = {k: [v] for k, v in top.argmax.items() if k in problem.parameter_names}
     res = problem.simulate(point)
     assert res.maximum["acceleration"][0] == pytest.approx(top.upper, rel=1e-9)
+
+
+def test_a_robust_design_of_the_front_rebound_damping_under_the_lift_off_limit() -> None:
+    """A design over an element's parameter (the half car's front rebound damping) with the
+    front lift-off limit as its constraint: the best design lies in its range, and the full
+    analysis of the spec with the best value set (its searches plus the envelope pool and the
+    Monte Carlo cross-checks) bounds the design's objective from above, within 1e-3 (the
+    design's inner search is the objective's own, a lower estimate of the worst case)."""
+    from app.design.flow import run_design_analysis
+
+    data = _half_car_spec()
+    data["model"]["front"]["damper"]["rebound"] = 4500.0
+    data["outputs"] = ["acceleration", "front_contact_force"]
+    data["design"] = {
+        "variables": {"model.front.damper.rebound": [3000.0, 6000.0]},
+        "objectives": [
+            {"output": "acceleration", "statistic": "max", "alpha": 0.0, "side": "upper",
+             "sense": "min"}
+        ],
+        "constraints": ["front lift-off"],
+        "method": "soa",
+        "population": 2,
+        "budget": {"designs": 4},
+    }  # fmt: skip
+    spec = parse_spec(data)
+    result = run_design_analysis(spec, workers=1)
+    design = result.design
+    assert design is not None and design.designs == 4
+    best = design.best["model.front.damper.rebound"]
+    assert 3000.0 <= best <= 6000.0
+    again = copy.deepcopy(data)
+    del again["design"]
+    again["model"]["front"]["damper"]["rebound"] = best
+    rerun = run_analysis(parse_spec(again))
+    top = max(b.upper for b in rerun.outputs["acceleration"].history if b.alpha == 0.0)
+    (objective,) = design.objectives
+    assert top * (1.0 - 1e-3) <= objective <= top * (1.0 + 1e-12)
