@@ -560,3 +560,36 @@ def test_a_robust_design_of_the_front_rebound_damping_under_the_lift_off_limit()
     top = max(b.upper for b in rerun.outputs["acceleration"].history if b.alpha == 0.0)
     (objective,) = design.objectives
     assert top * (1.0 - 1e-3) <= objective <= top * (1.0 + 1e-12)
+
+
+def test_a_linear_ride_model_counts_its_lift_off_beside_the_weighted_rms() -> None:
+    """The linear half car asked for ``airborne_fraction`` (and the weighted RMS): the shares
+    are those of the samples of negative contact force in the linear histories, and every other
+    result is the linear problem's bit for bit."""
+    data = copy.deepcopy(load_preset("half-car"))
+    data["road"]["duration"] = 2.0
+    data["road"]["G0"] = 4096e-6
+    data["analysis"]["statistics"] = ["extremes", "weighted_rms", "airborne_fraction"]
+    counting = build_problem(parse_spec(data))
+    assert isinstance(counting, RideProblem) and counting.nonlinear is not None
+    data["analysis"]["statistics"] = ["extremes", "weighted_rms"]
+    plain = build_problem(parse_spec(data))
+    assert isinstance(plain, RideProblem) and plain.nonlinear is None
+    batch = {"model.m1": np.array([1400.0, 1700.0])}
+    got = counting.simulate(batch, weighted_rms=True)
+    want = plain.simulate(batch, weighted_rms=True, histories=True)
+    assert got.fractions is not None and want.histories is not None
+    assert got.weighted_rms is not None and want.weighted_rms is not None
+    for name in counting.outputs:
+        np.testing.assert_array_equal(got.maximum[name], want.maximum[name])
+    for name in want.weighted_rms:
+        np.testing.assert_array_equal(got.weighted_rms[name], want.weighted_rms[name])
+    lifted = False
+    for corner in ("front", "rear"):
+        h = want.histories[f"{corner}_contact_force"]
+        share = np.mean(h < 0.0, axis=1)
+        lifted = lifted or bool(np.any(share > 0.0))
+        np.testing.assert_allclose(
+            got.fractions[f"{corner}_airborne"], share, atol=2.0 / h.shape[1]
+        )
+    assert lifted

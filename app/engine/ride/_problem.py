@@ -336,11 +336,11 @@ class RideProblem:
     ) -> SimulationResult:
         rows, index, scale = self.road_rows(values)
         if self.nonlinear is not None:
-            if weighted_rms:
+            setup = self.nonlinear
+            if weighted_rms and setup.names:
                 raise ValueError(
                     "the weighted RMS accelerations are not available with nonlinear elements"
                 )
-            setup = self.nonlinear
             undamped = {**values, **{f"model.{a}.c1": 0.0 * values[f"model.{a}.c1"] for a in AXLES}}
             res = simulate_ride_nonlinear(
                 self.model.build(undamped),
@@ -352,11 +352,18 @@ class RideProblem:
                 g=values["model.g"],
                 road_index=index,
                 road_scale=scale,
-                envelope=envelope,
-                histories=histories,
+                envelope=envelope and not weighted_rms,
+                histories=histories and not weighted_rms,
                 threads=threads,
             )
-            return replace(res, output_units=self.model.output_units)
+            if not weighted_rms:
+                return replace(res, output_units=self.model.output_units)
+            # a linear car asked for its lift-off shares and its weighted RMS: the shares from
+            # the nonlinear simulator (exact linear steps throughout), the rest from the linear
+            # kernel's fused pass
+            shares = res.fractions
+        else:
+            shares = None
         res = simulate_ride(
             self.model.build(values),
             self.outputs,
@@ -370,4 +377,4 @@ class RideProblem:
             threads=threads,
             structure=(self._spec, self._wspec),
         )
-        return replace(res, output_units=self.model.output_units)
+        return replace(res, output_units=self.model.output_units, fractions=shares)
