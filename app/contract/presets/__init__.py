@@ -309,6 +309,53 @@ def _full_car() -> dict[str, Any]:
     return _ride("full_car")
 
 
+def _full_car_nonlinear() -> dict[str, Any]:
+    """The full car (:func:`_ride`) where its limits are: per axle a unilateral tire, a bilinear
+    damper (the source's c1 split 0.6/1.6 into compression and rebound: 775/2065 N·s/m front,
+    970/2590 rear, per corner), the ADAMS/Car stop table of Project Chrono in bump (60 mm) and
+    rebound (40 mm), on a class D road (G0 triangular 512, 1024, 2048e-6 m³) at 20 m/s for 2 s.
+    Bounds of the body's peak accelerations with the stop impacts, the front working space and
+    the contact forces, and the possibility of a rear wheel's lift-off from
+    ``airborne_fraction`` (the rear's lighter load leaves the road first); a small search budget (the nonlinear full car is some 100 times
+    slower than the linear one): about a minute on one core (its bounds are a first look, the
+    searches stop early)."""
+    spec = _full_car()
+    spec["name"] = "mid-size-full-car-nonlinear"
+    model = spec["model"]
+    for axle, c1 in (("front", 1290.0), ("rear", 1620.0)):
+        section = model[axle]
+        del section["c1"]
+        section["tire"] = "unilateral"
+        section["damper"] = {"compression": round(0.6 * c1), "rebound": round(1.6 * c1)}
+        section["bump_stop"] = {"clearance": 0.06}
+        section["rebound_stop"] = {"clearance": 0.04}
+    spec["road"] = {**spec["road"], "duration": 2.0}
+    spec["road"]["G0"] = _tri(512e-6, 1024e-6, 2048e-6)
+    spec["outputs"] = [
+        "acceleration",
+        "front_left_working_space",
+        "front_left_contact_force",
+        "rear_left_contact_force",
+    ]
+    spec["analysis"] = {
+        "modes": ["history", "envelope"],
+        "statistics": ["extremes", "airborne_fraction"],
+        "envelope_pool": 32,
+    }
+    spec["optimizer"].update({"points": 4, "max_iterations": 8})
+    spec["monte_carlo"]["samples"] = 30
+    spec["limits"] = [
+        {
+            "name": "rear lift-off",
+            "output": "rear_left_contact_force",
+            "statistic": "airborne_fraction",
+            "upper": 0.0,
+        },
+        {"name": "harshness", "output": "acceleration", "statistic": "abs_max", "upper": 5.0},
+    ]
+    return spec
+
+
 def _full_car_spectral() -> dict[str, Any]:
     """The full car in the frequency domain: every spectral statistic of every output, FRF and
     PSD envelopes. The spiral search runs 12 points for 20 generations: its bounds are within
@@ -348,6 +395,9 @@ PRESETS = {
     "spring and road class, ISO 2631-1 comfort at the seat.",
     "full-car": "The mid-size car with pitch, roll and a seat on two coherent tracks: uncertain "
     "load, rear spring and road class.",
+    "full-car-nonlinear": "The full car with a unilateral tire, a bilinear damper and bump and "
+    "rebound stops on every axle, on a class D road: peak accelerations and the possibility of "
+    "a rear wheel's lift-off (about a minute).",
     "full-car-spectral": "The full car in the frequency domain: every spectral statistic, FRF "
     "and PSD envelopes (about 6 s).",
 }
@@ -375,6 +425,7 @@ def load_preset(name: str) -> dict[str, Any]:
         "paper-nonlinear": _paper_nonlinear,
         "half-car": _half_car,
         "full-car": _full_car,
+        "full-car-nonlinear": _full_car_nonlinear,
         "full-car-spectral": _full_car_spectral,
     }
     if name not in builders:
