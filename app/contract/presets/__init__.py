@@ -311,14 +311,14 @@ def _full_car() -> dict[str, Any]:
 
 def _full_car_nonlinear() -> dict[str, Any]:
     """The full car (:func:`_ride`) where its limits are: per axle a unilateral tire, a bilinear
-    damper (the source's c1 split 0.6/1.6 into compression and rebound: 775/2065 N·s/m front,
-    970/2590 rear, per corner), the ADAMS/Car stop table of Project Chrono in bump (60 mm) and
+    damper (the source's c1 split 0.6/1.6 into compression and rebound: 774/2064 N·s/m front,
+    972/2592 rear, per corner), the ADAMS/Car stop table of Project Chrono in bump (60 mm) and
     rebound (40 mm), on a class D road (G0 triangular 512, 1024, 2048e-6 m³) at 20 m/s for 2 s.
-    Bounds of the body's peak accelerations with the stop impacts, the front working space and
+    Bounds of the body's peak acceleration with the stop impacts, the front working space and
     the contact forces, and the possibility of a rear wheel's lift-off from
-    ``airborne_fraction`` (the rear's lighter load leaves the road first); a small search budget (the nonlinear full car is some 100 times
-    slower than the linear one): about a minute on one core (its bounds are a first look, the
-    searches stop early)."""
+    ``airborne_fraction`` (the rear's lighter load leaves the road first); a small search
+    budget (the nonlinear full car is some 100 times slower than the linear one): about a
+    minute on one core (its bounds are a first look, the searches stop early)."""
     spec = _full_car()
     spec["name"] = "mid-size-full-car-nonlinear"
     model = spec["model"]
