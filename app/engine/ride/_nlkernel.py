@@ -100,27 +100,33 @@ def _deriv(cf, lay, KN, nk, deg, wd, sp, n, nc, stops_on, X, U0, U1, T, inv_dt, 
             G[i, j] -= cf[oCR + i * n + m, j] * X[n + m, j]
     ows = ocr + 1 + 2 * sp[ocr]
     for c in range(nc):
+        # lanes innermost everywhere (the loops vectorize across the lanes)
         for j in range(W):
-            s = 0.0
-            v = 0.0
-            for tq in range(sp[ows + c * (n + 1)]):
-                m = sp[ows + c * (n + 1) + 1 + tq]
+            S[c, j] = 0.0
+            V[c, j] = 0.0
+        for tq in range(sp[ows + c * (n + 1)]):
+            m = sp[ows + c * (n + 1) + 1 + tq]
+            for j in range(W):
                 w = cf[oWS + c * n + m, j]
-                s += w * X[m, j]
-                v += w * X[n + m, j]
-            S[c, j] = s
-            V[c, j] = v
-            if deg[c] != 0:
+                S[c, j] += w * X[m, j]
+                V[c, j] += w * X[n + m, j]
+        if deg[c] != 0:
+            oc, ocr_, odc, odr = lay[L_CC] + c, lay[L_CRB] + c, lay[L_DC] + c, lay[L_DR] + c
+            for j in range(W):
+                v = V[c, j]
                 neg = v < 0.0
-                cc = cf[lay[L_CC] + c, j] if neg else cf[lay[L_CRB] + c, j]
-                dd = cf[lay[L_DC] + c, j] if neg else cf[lay[L_DR] + c, j]
-                fd = cc * v / (1.0 + dd * abs(v))
-            else:
-                fd = cf[lay[L_DA] + c, j] + cf[lay[L_DS0] + c, j] * v
-            F[c, j] = fd
+                cc = cf[oc, j] if neg else cf[ocr_, j]
+                dd = cf[odc, j] if neg else cf[odr, j]
+                F[c, j] = cc * v / (1.0 + dd * abs(v))
+        else:
+            oda, ods = lay[L_DA] + c, lay[L_DS0] + c
+            for j in range(W):
+                F[c, j] = cf[oda, j] + cf[ods, j] * V[c, j]
+        ok2, otl, zw = lay[L_K2] + c, lay[L_TLO] + c, wd[c]
+        for j in range(W):
             u = U0[c, j] + (U1[c, j] - U0[c, j]) * (T[j] * inv_dt)
-            tf = cf[lay[L_K2] + c, j] * (u - X[wd[c], j])
-            TF[c, j] = max(tf, cf[lay[L_TLO] + c, j])
+            tf = cf[ok2, j] * (u - X[zw, j])
+            TF[c, j] = max(tf, cf[otl, j])
         for i in range(nk[c, 0]):
             for j in range(W):
                 F[c, j] += KN[c, 1, i, j] * max(0.0, V[c, j] - KN[c, 0, i, j])
@@ -136,11 +142,12 @@ def _deriv(cf, lay, KN, nk, deg, wd, sp, n, nc, stops_on, X, U0, U1, T, inv_dt, 
             for j in range(W):
                 G[m, j] -= F[c, j] * cf[oWS + c * n + m, j]
         for j in range(W):
-            G[wd[c], j] += TF[c, j]
+            G[zw, j] += TF[c, j]
+    om = lay[L_MINV]
     for i in range(n):
         for j in range(W):
             D[i, j] = X[n + i, j]
-            D[n + i, j] = G[i, j] * cf[lay[L_MINV] + i, j]
+            D[n + i, j] = G[i, j] * cf[om + i, j]
 
 
 @njit(inline="always")
