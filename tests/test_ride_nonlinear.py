@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import copy
 import itertools
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -94,11 +94,13 @@ def rhs(
     elements: Mapping[str, tuple[float, float, float, float]],
     x: FloatArray,
     u: FloatArray,
+    dampers: Mapping[str, Callable[[float], float]] | None = None,
 ) -> tuple[FloatArray, dict[str, float]]:
     """Newton's laws of the car with the elements, positions from static equilibrium: state
     ``x = [z, θ, (φ), wheels..., then their rates]``, road heights ``u`` per corner. Returns the
     state's rate and the outputs by name (accelerations, working spaces, road holdings, tire
-    and contact forces)."""
+    and contact forces). ``dampers``: an axle's damper force of ``v`` in place of the bilinear
+    one of ``elements``."""
     full = model.name == "full_car"
     geo = geometry(model, p)
     nb = 3 if full else 2
@@ -119,7 +121,10 @@ def rhs(
         d = z - xc * th + yc * phi - q[nb + m]
         v = zd - xc * thd + yc * phid - qd[nb + m]
         delta[c] = d
-        damper = (cc if v < 0.0 else cr) * scale * v
+        if dampers is not None and axle in dampers:
+            damper = dampers[axle](v)
+        else:
+            damper = (cc if v < 0.0 else cr) * scale * v
         f = p[f"model.{axle}.k1"] * d + damper - _stop_force(-d - gap_b) + _stop_force(d - gap_r)
         tire = max(p[f"model.{axle}.k2"] * (u[m] - q[nb + m]), -loads[c])
         fz -= f
@@ -155,6 +160,7 @@ def reference(
     p: Mapping[str, float],
     elements: Mapping[str, tuple[float, float, float, float]],
     road: FloatArray,
+    dampers: Mapping[str, Callable[[float], float]] | None = None,
 ) -> dict[str, FloatArray]:
     """Every output's samples: solve_ivp restarted at every sample, the road per corner
     ``road`` (n_corners, N) linear in between, from rest at static equilibrium (road 0)."""
@@ -164,14 +170,14 @@ def reference(
     hist: dict[str, list[float]] = {}
     for k in range(road.shape[1]):
         u0 = road[:, k]
-        _, out = rhs(model, p, elements, x, u0)
+        _, out = rhs(model, p, elements, x, u0, dampers)
         for name, val in out.items():
             hist.setdefault(name, []).append(val)
         if k == road.shape[1] - 1:
             break
         u1 = road[:, k + 1]
         sol = solve_ivp(
-            lambda t, y, a, b: rhs(model, p, elements, y, a + (b - a) * (t / DT))[0],
+            lambda t, y, a, b: rhs(model, p, elements, y, a + (b - a) * (t / DT), dampers)[0],
             (0.0, DT),
             x,
             method="DOP853",
@@ -257,6 +263,59 @@ def test_matches_solve_ivp_with_lift_off_and_both_stops(model: RideModelType) ->
         for c in model.corners:
             raw = ref[f"{c}_contact_force"] <= 1e-9 * span
             assert abs(fr[f"{c}_airborne"][b] - raw.mean()) <= 3.0 / N, c
+
+
+def test_degressive_and_table_dampers_match_solve_ivp() -> None:
+    """The half car with a degressive damper at the front (Chrono's law, written here) and a
+    measured force-velocity table at the rear (interpolated here with its end slopes), a
+    unilateral tire and both stops on each axle: every output's extremes within 1e-6 of its
+    range."""
+    model = half_car()
+    values = _values(model, np.array([1450.0]))
+    table = [[-1.0, -3500.0], [-0.1, -600.0], [0.0, 0.0], [0.15, 1400.0], [1.0, 5200.0]]
+    tx, ty = np.array(table).T
+
+    def table_law(v: float) -> float:
+        if v < tx[0]:
+            return float(ty[0] + (ty[1] - ty[0]) / (tx[1] - tx[0]) * (v - tx[0]))
+        if v > tx[-1]:
+            return float(ty[-1] + (ty[-1] - ty[-2]) / (tx[-1] - tx[-2]) * (v - tx[-1]))
+        return float(np.interp(v, tx, ty))
+
+    def degressive_law(v: float) -> float:
+        c, d = (1800.0, 1.5) if v < 0.0 else (5200.0, 0.8)
+        return c * v / (1.0 + d * abs(v))
+
+    elements = _elements(model)
+    elements["front"] = Elements(
+        tire="unilateral",
+        damper=Damper.degressive(1800.0, 5200.0, 1.5, 0.8),
+        bump_stop=elements["front"].bump_stop,
+        rebound_stop=elements["front"].rebound_stop,
+    )
+    elements["rear"] = Elements(
+        tire="unilateral",
+        damper=Damper.table(table),
+        bump_stop=elements["rear"].bump_stop,
+        rebound_stop=elements["rear"].rebound_stop,
+    )
+    road = rough_road(2, seed=4)
+    res = simulate_ride_nonlinear(
+        _without_damping(model, values),  # type: ignore[arg-type]
+        elements,
+        model.output_names,
+        road,
+        DT,
+        road_index=np.array([[0, 1]]),
+    )
+    assert res.fractions is not None
+    assert max(float(res.fractions[f"{c}_airborne"][0]) for c in model.corners) > 0.005
+    p = {k: float(v[0]) for k, v in values.items()}
+    ref = reference(model, p, ELEMENTS, road, {"front": degressive_law, "rear": table_law})
+    for o in model.output_names:
+        span = float(ref[o].max() - ref[o].min())
+        assert abs(res.maximum[o][0] - ref[o].max()) <= 1e-6 * span, (o, "max")
+        assert abs(res.minimum[o][0] - ref[o].min()) <= 1e-6 * span, (o, "min")
 
 
 @pytest.mark.parametrize("model", [half_car(), full_car(seat=True)], ids=lambda m: m.name)
