@@ -165,11 +165,12 @@ KERNEL_SHARE_OF_STEP: float = 0.55
 NONLINEAR_STEP_COST: float = 25.0
 """The quarter car's kernel cost with nonlinear elements engaged, relative to the linear kernel
 (benchmarks/bench_nonlinear.py: its RK4 substeps against the exact linear step, ~25 times)."""
-RIDE_NONLINEAR_STEP_FACTOR: float = 100.0
-"""A ride model's kernel cost with nonlinear elements engaged, relative to its own linear kernel
-(benchmarks/bench_ride_nonlinear.py: 80 to 150 times on a road that keeps a wheel airborne or
-on a stop a quarter of the time; RK4 substeps on 7 or 8 degrees of freedom against the exact
-linear step)."""
+RIDE_NONLINEAR_STEP_FACTOR: float = 150.0
+"""A ride model's kernel cost with nonlinear elements, relative to its own linear kernel (RK4
+substeps on 4 to 8 degrees of freedom against the exact linear step; a nonlinear damper takes
+them at every sample): about 100 times for the full car on a road that engages the stops 5 % of
+the time, 190 (full car) to 280 (half car) on the class-E road of
+benchmarks/bench_ride_nonlinear.py that keeps them engaged a quarter of the time."""
 KERNEL_SHARE_OF_SPECTRAL: float = 0.65
 """The same for a spectral evaluation (the bare statistics' 6.1e4 per second against the run's
 4e4)."""
