@@ -364,13 +364,6 @@ class Spec(SpecModel):
                 "analysis.modes: the spectral mode is linear; the nonlinear elements "
                 f"{', '.join(elements)} need the time domain (modes 'history', 'envelope')"
             )
-        if elements:
-            for name in ("weighted_rms", "vibration_total"):
-                if name in self.analysis.statistics:
-                    raise ValueError(
-                        f"analysis.statistics: {name!r} is not available with the nonlinear "
-                        f"elements {', '.join(elements)}"
-                    )
         if "spectral" in self.analysis.modes:
             if not isinstance(self.road, Iso8608RoadSpec):
                 raise ValueError(

@@ -309,7 +309,9 @@ class QuarterCarProblem:
         are the exact linear ones for a linear car) to the histories.
 
         ``weighted_rms=True`` adds the ISO 2631-1 W_k-weighted RMS acceleration
-        (``result.weighted_rms["acceleration"]``). With a resampling table the batch is
+        (``result.weighted_rms["acceleration"]``): exact for the linear car, from the simulated
+        acceleration samples with nonlinear elements (``O(dt²)``, see
+        :mod:`app.engine.nonlinear._weighted`). With a resampling table the batch is
         simulated in chunks whose road rows stay below 32 MB, merged with
         :func:`~app.engine.simulate.merge_results` (bitwise the same as one call on the whole
         batch).
@@ -361,11 +363,11 @@ class QuarterCarProblem:
         varying = bool(derived) and envelope and bool(np.any(static != static[0]))
         setup = self.nonlinear or (NonlinearSetup() if element_forces else None)
         if setup is not None:
-            if weighted_rms:
-                raise ValueError(
-                    "the weighted RMS acceleration is not available with nonlinear elements"
-                )
-            return simulate_nonlinear(
+            # with elements the weighted RMS filters the simulated acceleration samples
+            # (app.engine.nonlinear._weighted, O(dt²)); without any (a linear car simulated for
+            # its lift-off count) it is the linear kernel's exact one, as without the count
+            exact_wk = weighted_rms and not setup.names
+            res = simulate_nonlinear(
                 params,
                 rows,
                 self.dt,
@@ -378,7 +380,21 @@ class QuarterCarProblem:
                 envelope=envelope,
                 threads=threads,
                 element_forces=element_forces,
+                weighted_rms=weighted_rms and not exact_wk,
             )
+            if exact_wk:
+                lin = simulate(
+                    params,
+                    rows,
+                    self.dt,
+                    road_index=index,
+                    road_scale=scale,
+                    outputs=["acceleration"],
+                    weighted_rms=True,
+                    threads=threads,
+                )
+                res = replace(res, weighted_rms=lin.weighted_rms)
+            return res
         res = simulate(
             params,
             rows,

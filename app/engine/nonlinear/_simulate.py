@@ -30,6 +30,7 @@ from app.engine.nonlinear._kernel import (
     N_OUT,
     nonlinear_kernel,
 )
+from app.engine.nonlinear._weighted import WkFilter, chunk_variants, weighted_in_chunks
 from app.engine.quarter_car import QuarterCarParams, check_dt
 from app.engine.simulate import LANES, SimulationResult, check_threads, pack_coefficients
 
@@ -211,6 +212,7 @@ def simulate_nonlinear(
     threads: int | None = None,
     theta: float = DEFAULT_THETA,
     element_forces: bool = False,
+    weighted_rms: bool = False,
 ) -> NonlinearResult:
     """Simulate ``B`` quarter cars with nonlinear elements on sampled roads (fused reductions).
 
@@ -231,7 +233,13 @@ def simulate_nonlinear(
     ``fractions`` are the shares of :data:`FRACTIONS`. ``element_forces=True`` (implies
     ``histories``) adds the histories :data:`ELEMENT_FORCES` [N] at the samples: the damper's
     force ``F_d(v)`` (rebound positive) and each stop's force (>= 0, zero without the stop).
-    Results do not depend on ``threads`` (bitwise) nor on the other variants of the batch.
+    ``weighted_rms=True`` adds the ISO 2631-1 ``W_k``-weighted RMS of the acceleration
+    (``result.weighted_rms["acceleration"]``, (B,) [m/s²], over all ``N`` samples): the
+    kernel's acceleration samples filtered exactly for their first-order hold
+    (:mod:`._weighted`, ``O(dt²)`` from the continuous response's); without histories a batch
+    whose acceleration history would exceed :data:`._weighted.CHUNK_BYTES` runs in chunks of
+    variants. Results do not depend on ``threads`` (bitwise) nor on the other variants of the
+    batch.
     """
     if not isinstance(params, QuarterCarParams):
         raise ValueError(f"params must be a QuarterCarParams, got {type(params).__name__}")
@@ -263,6 +271,12 @@ def simulate_nonlinear(
     if not np.all(np.isfinite(scale)):
         raise ValueError("road_scale must be finite")
     n_threads = check_threads(threads)
+    if weighted_rms and not (histories or element_forces) and chunk_variants(N) < B:
+        return weighted_in_chunks(
+            simulate_nonlinear, params, road_arr, dt, elements, chunk_variants(N), g=g,
+            road_index=row, road_scale=scale, outputs=names, envelope=envelope,
+            threads=threads, theta=theta, weighted_rms=True,
+        )  # fmt: skip
     coef, kn, nk, degressive = pack_nonlinear(params, g, elements, dt)
     n_chunks = (B + LANES - 1) // LANES
     n_parts = max(1, min(n_threads, n_chunks))
@@ -270,6 +284,7 @@ def simulate_nonlinear(
     # history rows: the requested outputs; with the element forces the relative velocity (the
     # kernel's extra slot N_OUT) and, if not requested, the working space
     hist_slot = np.full(N_OUT + 1, -1, dtype=np.intp)
+    n_hist = 0
     if histories:
         for s, name in enumerate(names):
             hist_slot[OUTPUTS.index(name)] = s
@@ -280,9 +295,10 @@ def simulate_nonlinear(
             if "working_space" not in names:
                 hist_slot[OUTPUTS.index("working_space")] = n_hist
                 n_hist += 1
-        hist = np.empty((n_hist, B, N))
-    else:
-        hist = np.empty((0, 0, 0))
+    if weighted_rms and hist_slot[0] < 0:  # the acceleration's history, for the W_k filter
+        hist_slot[0] = n_hist
+        n_hist += 1
+    hist = np.empty((n_hist, B, N)) if n_hist else np.empty((0, 0, 0))
     red_f = np.empty((B, 3 * N_OUT))
     red_i = np.empty((B, 2 * N_OUT), dtype=np.int64)
     counts = np.empty((B, 3), dtype=np.int64)
@@ -295,7 +311,7 @@ def simulate_nonlinear(
     try:
         nonlinear_kernel(
             coef, kn, nk, degressive, row, scale, road_arr, dt, float(theta), n_parts,
-            bool(envelope), bool(histories), hist_slot, red_f, red_i, counts, env_f, env_i, hist,
+            bool(envelope), n_hist > 0, hist_slot, red_f, red_i, counts, env_f, env_i, hist,
         )  # fmt: skip
     finally:
         if n_threads != previous:
@@ -311,6 +327,11 @@ def simulate_nonlinear(
                 hist[hist_slot[N_OUT]],
             )
         )
+    weighted = None
+    if weighted_rms:
+        wk = WkFilter(B, dt)
+        wk.update(hist[hist_slot[0]], n_threads)
+        weighted = {"acceleration": wk.rms()}
     rms_row = {n: (1 if n == "contact_force" else o) for n, o in at.items()}
     ef, ei = env_f[0], env_i[0].astype(np.intp)
     return NonlinearResult(
@@ -336,4 +357,5 @@ def simulate_nonlinear(
             "contact_force": "N",
         },
         fractions={f: counts[:, i] / N for i, f in enumerate(FRACTIONS)},
+        weighted_rms=weighted,
     )
