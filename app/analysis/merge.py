@@ -30,6 +30,7 @@ from app.analysis.part_results import (
 )
 from app.analysis.spectral_merge import merge_spectral, spectral_evaluations
 from app.analysis.summaries import input_summaries, road_summary, stationary_road_summary
+from app.analysis.worst_histories import add_worst_histories
 from app.contract.catalog import OUTPUT_UNITS
 from app.contract.plausibility import with_run_warnings
 from app.contract.results import (
@@ -176,6 +177,7 @@ def merge_parts(
         out_results[name].weighted_rms = bounds.get(f"{name}.weighted_rms", [])
         out_results[name].vibration_total = bounds.get(f"{name}.vibration_total", [])
         out_results[name].airborne_fraction = bounds.get(f"{name}.airborne_fraction", [])
+    add_worst_histories(ctx, out_results)  # the nonlinear quarter car's only
     if spectral_docs:
         evaluations += spectral_evaluations(spec, spectral_docs)
         clamp_count += merge_spectral(spec, spectral_docs, out_results)

@@ -50,6 +50,7 @@ __all__ = [
     "SpectralBound",
     "SpectralEnvelope",
     "SpectralEnvelopeLevel",
+    "WorstCaseHistory",
     "runs_of",
 ]
 
@@ -397,6 +398,7 @@ class SpectralEnvelope(_Model):
 
 
 _OPTIONAL_OUTPUT_KEYS = (
+    "worst_histories",
     "weighted_rms",
     "vibration_total",
     "airborne_fraction",
@@ -414,6 +416,35 @@ HISTORY_FIELDS: Final[dict[str, str]] = {
     "airborne_fraction": "airborne_fraction",
 }
 """Each history statistic -> the :class:`OutputResult` field holding its bounds (report order)."""
+
+
+ActiveState = Literal["airborne", "bump_stop", "rebound_stop"]
+"""The states of the nonlinear quarter car's elements (:data:`app.engine.nonlinear.ACTIVE_STATES`):
+the wheel off the road (with the linear tire: a negative contact force), the suspension on its
+bump stop, on its rebound stop."""
+
+
+class WorstCaseHistory(_Model):
+    """The history of an output for the input point of one of its extreme bounds (the car whose
+    minimum is the lower bound, or whose maximum the upper one, at ``alpha``), re-simulated, with
+    the time its nonlinear elements act: per state (:data:`ActiveState`, those the model has) the
+    intervals ``[[t_start, t_end], ...]`` [s] and their total [s] (the nonlinear quarter car
+    only)."""
+
+    alpha: float
+    side: Literal["lower", "upper"]
+    point: dict[str, float] = Field(description="the uncertain inputs' values of the car")
+    values: _PackedFloats = Field(description="the output at every time step, float64")
+    active: dict[ActiveState, list[tuple[float, float]]] = Field(
+        default_factory=dict, description="per state, the intervals [t_start, t_end] [s] in it"
+    )
+    active_time: dict[ActiveState, float] = Field(
+        default_factory=dict, description="per state, the total time in it [s]"
+    )
+
+    def values_array(self) -> NDArray[np.float64]:
+        """The history as a float64 array."""
+        return np.asarray(self.values.array(), dtype=np.float64)
 
 
 class OutputResult(_Model):
@@ -439,6 +470,11 @@ class OutputResult(_Model):
     )
     spectral: list[SpectralBound] = Field(
         default_factory=list, description="intervals of the spectral statistics, per α"
+    )
+    worst_histories: list[WorstCaseHistory] = Field(
+        default_factory=list,
+        description="the histories of the cars at the extremes' lowest-α bounds, with the "
+        "intervals their nonlinear elements act in (the nonlinear quarter car only)",
     )
     frf: SpectralEnvelope | None = Field(default=None, description="|H(f)| envelopes per α")
     psd: SpectralEnvelope | None = Field(default=None, description="S(f) envelopes per α")

@@ -2,10 +2,13 @@
 degressive and table dampers) and their batched time-domain simulator.
 
 Public face of the package: the elements (:class:`Elements`, :class:`Damper`, :class:`Stop`, the
-default :data:`ADAMS_STOP_TABLE`), :func:`simulate_nonlinear` and :class:`NonlinearSetup` (the
+default :data:`ADAMS_STOP_TABLE`), :func:`simulate_nonlinear` (with the ISO 2631-1 weighted RMS
+of its acceleration samples, :mod:`._weighted`), the intervals the elements act in
+(:func:`activity_gaps`, :func:`active_intervals`) and :class:`NonlinearSetup` (the
 elements of a problem, their parameters named by dotted path).
 """
 
+from app.engine.nonlinear._activity import ACTIVE_STATES, active_intervals, activity_gaps
 from app.engine.nonlinear._elements import (
     ADAMS_STOP_TABLE,
     Damper,
@@ -27,6 +30,7 @@ from app.engine.nonlinear._simulate import (
 )
 
 __all__ = [
+    "ACTIVE_STATES",
     "ADAMS_STOP_TABLE",
     "DEFAULT_THETA",
     "ELEMENT_FORCES",
@@ -38,6 +42,8 @@ __all__ = [
     "NonlinearResult",
     "NonlinearSetup",
     "Stop",
+    "active_intervals",
+    "activity_gaps",
     "degressive_force",
     "hinge_form",
     "pack_nonlinear",

@@ -44,6 +44,7 @@ from app.rendering.figures.realizations_pbox import fig_realizations_pbox, pbox_
 from app.rendering.figures.road import fig_road
 from app.rendering.figures.spectral import fig_frf, fig_psd, spectral_statistic_builder
 from app.rendering.figures.style import capitalized, output_label
+from app.rendering.figures.worst_histories import fig_worst_histories, has_worst_histories
 
 __all__ = [
     "FIGURES",
@@ -173,6 +174,11 @@ _FAMILIES: dict[str, _Family] = {
         "{output}: longest stretches with an input at one end of its cut",
         fig_envelope_runs,
         lambda r, o: runs_level(r, o or "") is not None,
+    ),
+    "worst-histories": _kind(
+        "{output}: worst-case histories and the time the elements act",
+        fig_worst_histories,
+        has_worst_histories,
     ),
     "weighted-rms": _kind(
         "{output}: fuzzy ISO 2631-1 weighted RMS over time (α-cuts)",
