@@ -156,10 +156,14 @@ def nonlinear_spec(**analysis: Any) -> dict[str, Any]:
 
 
 def test_a_spec_with_elements_bounds_the_weighted_rms() -> None:
-    """The paper-nonlinear car asking weighted_rms: accepted, the analysis bounds it at every α
-    (nested, the α = 1 point is the peak car's own value) and the figure of the statistic
-    exists."""
-    spec = parse_spec(nonlinear_spec())
+    """The paper-nonlinear car asking weighted_rms, with a comfort limit on it: accepted, the
+    analysis bounds it at every α (nested, the α = 1 point is the peak car's own value), the
+    limit's possibility is read off those bounds and the figure of the statistic exists."""
+    data = nonlinear_spec()
+    data["limits"] = [
+        {"name": "comfort", "output": "acceleration", "statistic": "weighted_rms", "upper": 2.5}
+    ]
+    spec = parse_spec(data)
     assert "acceleration.weighted_rms" in spec.history_targets()
     peak = build_problem(spec).simulate({}, weighted_rms=True)
     assert peak.weighted_rms is not None
@@ -173,6 +177,26 @@ def test_a_spec_with_elements_bounds_the_weighted_rms() -> None:
     from app.rendering.figures.registry import figure_names
 
     assert "weighted-rms-acceleration" in figure_names(result)
+    (lim,) = result.limits
+    assert lim.statistic == "weighted_rms"
+    # Π of exceeding 2.5: at least every α whose cut reaches past it, at most every α whose does not
+    for b in bounds:
+        if b.upper > 2.5:
+            assert lim.possibility >= b.alpha
+        else:
+            assert lim.possibility <= b.alpha
+
+
+def test_vibration_total_with_elements_is_the_quarter_cars_none() -> None:
+    """vibration_total is no longer refused with elements: as for the linear quarter car (one
+    vertical axis, no vibration total value beyond its weighted RMS) it bounds nothing."""
+    spec = parse_spec(nonlinear_spec(statistics=["extremes", "weighted_rms", "vibration_total"]))
+    linear = copy.deepcopy(load_preset("paper"))
+    linear["analysis"]["statistics"] = ["extremes", "weighted_rms", "vibration_total"]
+    targets = spec.history_targets()
+    assert "acceleration.weighted_rms" in targets
+    assert not [t for t in targets if "vibration_total" in t]
+    assert not [t for t in parse_spec(linear).history_targets() if "vibration_total" in t]
 
 
 def test_a_linear_car_counting_lift_off_keeps_the_exact_weighted_rms() -> None:
