@@ -165,10 +165,11 @@ KERNEL_SHARE_OF_STEP: float = 0.55
 NONLINEAR_STEP_COST: float = 25.0
 """The quarter car's kernel cost with nonlinear elements engaged, relative to the linear kernel
 (benchmarks/bench_nonlinear.py: its RK4 substeps against the exact linear step, ~25 times)."""
-NONLINEAR_WEIGHTED_STEP_COST: float = NONLINEAR_STEP_COST + 2.5
+NONLINEAR_WEIGHTED_STEP_COST: float = NONLINEAR_STEP_COST + 2.0
 """The same with the ISO 2631-1 weighted acceleration: the W_k filter of the simulated
-acceleration samples (app.engine.nonlinear._weighted) costs about half the linear quarter car's
-weighted pass (4.5 of its step costs; measured on 1024 variants of 10,001 steps, one thread)."""
+acceleration samples (app.engine.nonlinear._weighted) costs about two linear quarter-car steps
+(67e6 filtered samples/s against the linear kernel's 1.4e8 steps/s, one thread, 256 variants of
+10,001 steps; the linear car's own weighted pass costs 4.5)."""
 KERNEL_SHARE_OF_SPECTRAL: float = 0.65
 """The same for a spectral evaluation (the bare statistics' 6.1e4 per second against the run's
 4e4)."""

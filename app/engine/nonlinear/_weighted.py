@@ -59,11 +59,11 @@ _W: Final[int] = 8  # variants per SIMD block of the filter kernel
 
 
 @functools.lru_cache(maxsize=16)
-def wk_foh(dt: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, NDArray[np.int64]]:
+def wk_foh(dt: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """The exact FOH discretization of ``W_k`` at step ``dt`` [s] (module docstring):
-    ``Φ`` (8, 8), ``γ0`` (8,), ``γ1`` (8,), ``C`` (8,) and, per row of ``Φ``, the number of its
-    leading columns that can be nonzero (``Φ`` is block lower triangular, as ``A``: the four
-    cascaded sections). Read-only arrays (cached per ``dt``)."""
+    ``Φ`` (8, 8), ``γ0`` (8,), ``γ1`` (8,), ``C`` (8,). ``Φ`` is block lower triangular, as
+    ``A`` (the four cascaded sections), which the filter kernel's code relies on: checked here.
+    Read-only arrays (cached per ``dt``)."""
     A, B, C, D = wk_state_space()
     if D != 0.0:
         raise AssertionError("W_k must be strictly proper")
@@ -77,56 +77,167 @@ def wk_foh(dt: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, N
     g1 = E[:8, 9].copy()
     g0 = E[:8, 8] - g1
     # the sparsity of A's block structure (every block below the diagonal may fill in)
-    blocks = np.array([2 * (r // 2) + 2 for r in range(8)], dtype=np.int64)
-    if np.any([np.any(phi[r, blocks[r] :] != 0.0) for r in range(8)]):
+    if any(np.any(phi[r, 2 * (r // 2) + 2 :] != 0.0) for r in range(8)):
         raise AssertionError("W_k's realization is not block lower triangular")
-    out = (phi, g0, g1, np.ascontiguousarray(C, dtype=np.float64), blocks)
+    out = (phi, g0, g1, np.ascontiguousarray(C, dtype=np.float64))
     for a in out:
         a.flags.writeable = False
     return out
 
 
 @njit(cache=True, nogil=True, parallel=True, fastmath={"contract"})
-def _wk_update(acc, phi, g0, g1, cw, ncol, q, last, started, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _wk_update(acc, phi, g0, g1, cw, q, last, started, out):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Feed the samples ``acc`` (B, n) into the filters of state ``q`` (B, 8) whose previous
     sample is ``last`` (B,) (``started``: whether one was fed; else the state is at rest at the
-    first sample), adding each sample's ``a_w²`` into ``out`` (B,)."""
+    first sample), adding each sample's ``a_w²`` to the running sums ``out`` (B,).
+
+    Straight-line code over blocks of ``_W`` variants (the inner loop over a block's lanes is
+    vectorized): ``Φ``'s block lower triangular pattern (:func:`wk_foh` checks it) is written
+    out, ``p<r><c> = Φ[r, c]``, ``a<r> = γ0[r]``, ``h<r> = γ1[r]``, ``c<r> = C[r]``."""
     B, n = acc.shape
     W = _W
+    p00 = phi[0, 0]
+    p01 = phi[0, 1]
+    a0 = g0[0]
+    h0 = g1[0]
+    c0 = cw[0]
+    p10 = phi[1, 0]
+    p11 = phi[1, 1]
+    a1 = g0[1]
+    h1 = g1[1]
+    c1 = cw[1]
+    p20 = phi[2, 0]
+    p21 = phi[2, 1]
+    p22 = phi[2, 2]
+    p23 = phi[2, 3]
+    a2 = g0[2]
+    h2 = g1[2]
+    c2 = cw[2]
+    p30 = phi[3, 0]
+    p31 = phi[3, 1]
+    p32 = phi[3, 2]
+    p33 = phi[3, 3]
+    a3 = g0[3]
+    h3 = g1[3]
+    c3 = cw[3]
+    p40 = phi[4, 0]
+    p41 = phi[4, 1]
+    p42 = phi[4, 2]
+    p43 = phi[4, 3]
+    p44 = phi[4, 4]
+    p45 = phi[4, 5]
+    a4 = g0[4]
+    h4 = g1[4]
+    c4 = cw[4]
+    p50 = phi[5, 0]
+    p51 = phi[5, 1]
+    p52 = phi[5, 2]
+    p53 = phi[5, 3]
+    p54 = phi[5, 4]
+    p55 = phi[5, 5]
+    a5 = g0[5]
+    h5 = g1[5]
+    c5 = cw[5]
+    p60 = phi[6, 0]
+    p61 = phi[6, 1]
+    p62 = phi[6, 2]
+    p63 = phi[6, 3]
+    p64 = phi[6, 4]
+    p65 = phi[6, 5]
+    p66 = phi[6, 6]
+    p67 = phi[6, 7]
+    a6 = g0[6]
+    h6 = g1[6]
+    c6 = cw[6]
+    p70 = phi[7, 0]
+    p71 = phi[7, 1]
+    p72 = phi[7, 2]
+    p73 = phi[7, 3]
+    p74 = phi[7, 4]
+    p75 = phi[7, 5]
+    p76 = phi[7, 6]
+    p77 = phi[7, 7]
+    a7 = g0[7]
+    h7 = g1[7]
+    c7 = cw[7]
     n_blocks = (B + W - 1) // W
     for blk in prange(n_blocks):
         b0 = blk * W
         nv = min(W, B - b0)
         Q = np.zeros((8, W))
-        QN = np.empty((8, W))
         AP = np.zeros(W)
-        A = np.zeros(W)
         S = np.zeros(W)
+        A = np.zeros(W)
         for j in range(nv):
             for r in range(8):
                 Q[r, j] = q[b0 + j, r]
             AP[j] = last[b0 + j]
-            S[j] = out[b0 + j]  # one running sum: the same order however the record is cut
+            S[j] = out[b0 + j]
         for k in range(n):
             for j in range(nv):
                 A[j] = acc[b0 + j, k]
-            if started or k > 0:
-                for r in range(8):
-                    for j in range(W):
-                        QN[r, j] = g0[r] * AP[j] + g1[r] * A[j]
-                    for c in range(ncol[r]):
-                        p = phi[r, c]
-                        for j in range(W):
-                            QN[r, j] += p * Q[c, j]
-                for r in range(8):
-                    for j in range(W):
-                        Q[r, j] = QN[r, j]
+            step = started or k > 0
             for j in range(W):
-                y = 0.0
-                for r in range(8):
-                    y += cw[r] * Q[r, j]
-                S[j] += y * y
-                AP[j] = A[j]
+                u0 = AP[j]
+                u1 = A[j]
+                x0 = Q[0, j]
+                x1 = Q[1, j]
+                x2 = Q[2, j]
+                x3 = Q[3, j]
+                x4 = Q[4, j]
+                x5 = Q[5, j]
+                x6 = Q[6, j]
+                x7 = Q[7, j]
+                if step:
+                    y0 = (a0 * u0 + h0 * u1) + (p00 * x0 + p01 * x1)
+                    y1 = (a1 * u0 + h1 * u1) + (p10 * x0 + p11 * x1)
+                    y2 = (a2 * u0 + h2 * u1) + (p20 * x0 + p21 * x1 + p22 * x2 + p23 * x3)
+                    y3 = (a3 * u0 + h3 * u1) + (p30 * x0 + p31 * x1 + p32 * x2 + p33 * x3)
+                    y4 = (a4 * u0 + h4 * u1) + (
+                        p40 * x0 + p41 * x1 + p42 * x2 + p43 * x3 + p44 * x4 + p45 * x5
+                    )
+                    y5 = (a5 * u0 + h5 * u1) + (
+                        p50 * x0 + p51 * x1 + p52 * x2 + p53 * x3 + p54 * x4 + p55 * x5
+                    )
+                    y6 = (a6 * u0 + h6 * u1) + (
+                        p60 * x0
+                        + p61 * x1
+                        + p62 * x2
+                        + p63 * x3
+                        + p64 * x4
+                        + p65 * x5
+                        + p66 * x6
+                        + p67 * x7
+                    )
+                    y7 = (a7 * u0 + h7 * u1) + (
+                        p70 * x0
+                        + p71 * x1
+                        + p72 * x2
+                        + p73 * x3
+                        + p74 * x4
+                        + p75 * x5
+                        + p76 * x6
+                        + p77 * x7
+                    )
+                    x0 = y0
+                    Q[0, j] = y0
+                    x1 = y1
+                    Q[1, j] = y1
+                    x2 = y2
+                    Q[2, j] = y2
+                    x3 = y3
+                    Q[3, j] = y3
+                    x4 = y4
+                    Q[4, j] = y4
+                    x5 = y5
+                    Q[5, j] = y5
+                    x6 = y6
+                    Q[6, j] = y6
+                    x7 = y7
+                    Q[7, j] = y7
+                w = c0 * x0 + c1 * x1 + c2 * x2 + c3 * x3 + c4 * x4 + c5 * x5 + c6 * x6 + c7 * x7
+                S[j] += w * w
+                AP[j] = u1
         for j in range(nv):
             for r in range(8):
                 q[b0 + j, r] = Q[r, j]
@@ -142,7 +253,7 @@ class WkFilter:
     depend on how the record is cut into chunks, nor on the thread count (bitwise)."""
 
     def __init__(self, n_variants: int, dt: float) -> None:
-        self.phi, self.g0, self.g1, self.cw, self.ncol = wk_foh(float(dt))
+        self.phi, self.g0, self.g1, self.cw = wk_foh(float(dt))
         self.state = np.zeros((n_variants, 8))
         self.last = np.zeros(n_variants)
         self.sum_of_squares = np.zeros(n_variants)
@@ -162,7 +273,7 @@ class WkFilter:
             numba.set_num_threads(n)
         try:
             _wk_update(
-                a, self.phi, self.g0, self.g1, self.cw, self.ncol, self.state, self.last,
+                a, self.phi, self.g0, self.g1, self.cw, self.state, self.last,
                 self.samples > 0, self.sum_of_squares,
             )  # fmt: skip
         finally:
