@@ -202,6 +202,24 @@ def test_api_refuses_a_bad_stop_table_with_422() -> None:
         assert client.post("/api/v1/estimate", json=ok).status_code == 200
 
 
+def test_the_schema_offers_the_engines_default_stop_table() -> None:
+    """GET /api/v1/schema carries the stop table a stop without ``table`` gets (the engine's
+    ADAMS/Car table), so that the dashboard's stop editor starts from it and keeps no copy."""
+    from fastapi.testclient import TestClient
+
+    from app.api import create_app
+    from app.settings import Settings
+
+    app = create_app(Settings(redis_url="redis://127.0.0.1:1/0", redis_connect_timeout_s=0.2))
+    with TestClient(app) as client:
+        schema = client.get("/api/v1/schema").json()
+    offered = schema["$defs"]["StopSpec"]["properties"]["table"]["default"]
+    assert offered == [list(p) for p in ADAMS_STOP_TABLE]
+    spec = parse_spec(paper(bump_stop={"clearance": 0.05}))
+    assert spec.model.bump_stop is not None
+    assert [list(p) for p in spec.model.bump_stop.table] == offered
+
+
 def test_problem_routes_to_the_nonlinear_simulator_and_counts_lift_off() -> None:
     """A unilateral tire on a class-E road: the contact force's minimum is 0 and the airborne
     share positive; the same spec with a linear tire pulls (negative minimum) and its

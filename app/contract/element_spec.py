@@ -148,6 +148,9 @@ class StopSpec(SpecModel):
         description="[[penetration m, force N], ...] from [0, 0], both strictly increasing; "
         "default: the ADAMS/Car example stop that Project Chrono uses (100 kN/m up to 10 mm, "
         "progressively stiffer to 12.5 kN at 50 mm, then 11.25 MN/m)",
+        # the factory's value in the JSON schema too, so that the dashboard offers the engine's
+        # table and keeps no copy of it (GET /api/v1/schema, $defs.StopSpec.table.default)
+        json_schema_extra={"default": [list(p) for p in ADAMS_STOP_TABLE]},
     )
 
     @field_validator("clearance")

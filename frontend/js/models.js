@@ -5,6 +5,8 @@
 // full car's track coherence. Pure: no DOM, no fetch; the catalog index (catalog.js) and the
 // API's JSON schema are passed in.
 
+import { inElementSlot } from "./elements.js";
+
 /** "full_car" → "full car". */
 export function modelLabel(type) {
   return String(type || "quarter_car").replace(/_/g, " ");
@@ -32,8 +34,11 @@ export function groupOf(path) {
  * models' body), "front", "rear" and "seat" (only when `seat`). `cat` is a catalog index.
  * `model` is the draft's model section: a nonlinear element's parameters (ELEMENT_GROUPS) are
  * listed only for the fields its section has, and `c1` not when a `damper` replaces it.
+ * `slots` (elements.js ELEMENT_SLOTS of the type) are the sections the Elements panel edits: their
+ * elements' parameters are left out here (the panel shows them), and a slot's `c1` beside its
+ * damper too.
  */
-export function parameterGroups(cat, type, seat = false, model = null) {
+export function parameterGroups(cat, type, seat = false, model = null, slots = []) {
   const groups = new Map();
   const present = (key, field) => {
     const sec = model && model[key];
@@ -44,10 +49,19 @@ export function parameterGroups(cat, type, seat = false, model = null) {
     if (key === "seat" && !seat) continue;
     if (ELEMENT_GROUPS.includes(key) && !present(key, p.path.split(".")[2])) continue;
     if (p.path === "model.c1" && model && model.damper) continue;
+    if (inElementSlot(p.path, slots)) continue;
+    if (slots.some((sl) => p.path === `${sl.base}.c1` && getIn(model, sl.base) && getIn(model, sl.base).damper)) continue;
     if (!groups.has(key)) groups.set(key, { key, title: GROUP_TITLES[key] || key, params: [] });
     groups.get(key).params.push(p);
   }
   return [...groups.values()];
+}
+
+/** The object at a slot's base ("model", "model.front") within the model section. */
+function getIn(model, base) {
+  let node = model;
+  for (const part of base.split(".").slice(1)) node = node && typeof node === "object" ? node[part] : undefined;
+  return node && typeof node === "object" ? node : null;
 }
 
 /** The JSON-schema definition of the model type `type` (the one whose `type` is that const). */

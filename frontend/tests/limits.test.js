@@ -8,7 +8,7 @@ import { test } from "node:test";
 import { createCatalog } from "../js/catalog.js";
 import { OBJECTIVE_STATISTICS } from "../js/editor/design.js";
 import {
-  addLimit, COMFORT_CLASSES, LIMIT_STATISTICS, presetLimit, STATISTIC_LABELS, statisticOptions,
+  addLimit, COMFORT_CLASSES, LIMIT_STATISTICS, limitDomain, limitFields, presetLimit, STATISTIC_LABELS, statisticOptions,
 } from "../js/editor/limits.js";
 import {
   limitBound, limitLevel, limitVerdict, percent, probabilityText, scenarioText, statisticUnit,
@@ -170,3 +170,29 @@ test("with the service's schema: the limits and objectives offer every statistic
     assert.deepEqual(values(LIMIT_STATISTICS), [...schema.$defs.LimitSpec.properties.statistic.enum].sort());
     assert.deepEqual(values(OBJECTIVE_STATISTICS), [...schema.$defs.DesignObjectiveSpec.properties.statistic.enum].sort());
   });
+
+test("a limit's domain, crossings and max_probability apply where limit_spec.py accepts them", () => {
+  const L = (statistic, extra = {}) => ({ name: "x", output: "acceleration", statistic, upper: 1, ...extra });
+  const hist = { modes: ["history"], realizations: 1 };
+  // a peak: history by default, spectral with domain spectral only (then crossings and a target)
+  let f = limitFields(L("abs_max"), hist);
+  assert.deepEqual([f.domain, f.domains, f.crossings, f.maxProbability, f.resolved], [true, ["history", "spectral"], false, false, "history"]);
+  f = limitFields(L("abs_max", { domain: "spectral" }), hist);
+  assert.deepEqual([f.crossings, f.maxProbability, f.resolved], [true, true, "spectral"]);
+  // a target in the time domain needs more than one road realization
+  assert.equal(limitFields(L("max"), { modes: ["history"], realizations: 4 }).maxProbability, true);
+  assert.equal(limitFields(L("max", { domain: "history" }), { modes: ["history"], realizations: 4 }).crossings, false);
+  // rms is both: spectral when the spectral mode runs (no target, no crossings there)
+  f = limitFields(L("rms"), { modes: ["history", "spectral"], realizations: 4 });
+  assert.deepEqual([f.domain, f.resolved, f.crossings, f.maxProbability], [true, "spectral", false, false]);
+  // one domain only: no choice
+  assert.equal(limitFields(L("expected_peak"), hist).domain, false);
+  assert.equal(limitFields(L("expected_peak"), hist).resolved, "spectral");
+  assert.equal(limitFields(L("airborne_fraction", { output: "contact_force" }), hist).domain, false);
+  assert.equal(limitFields(L("airborne_fraction", { output: "contact_force" }), { ...hist, realizations: 3 }).maxProbability, true);
+  // a build without the spectral mode offers no spectral domain
+  assert.deepEqual(limitFields(L("max"), { ...hist, spectral: false }).domains, ["history"]);
+  assert.equal(limitDomain(L("dlc")), "spectral");
+  assert.equal(limitDomain(L("min")), "history");
+  assert.equal(limitDomain(L("min", { domain: "spectral" })), "spectral");
+});

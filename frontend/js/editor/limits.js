@@ -2,14 +2,16 @@
 // statistic, lower and/or upper value) and presets: tire lift-off (contact_force min >= 0), the
 // bump stop at ±stroke (working_space abs_max <= stroke) and the ISO 2631-1 comfort classes
 // (acceleration weighted_rms <= 0.315 / 0.63 / 1 / 1.6 / 2.5 m/s²). The result reports the
-// possibility and necessity of exceeding each (the job page's verdict, the limits figure).
+// possibility and necessity of exceeding each (the job page's verdict, the limits figure). A row
+// shows the domain, the crossing model and the target probability only where they apply
+// (limitFields: the rules of app/contract/limit_spec.py and the spec's guards).
 
 import { clear, h, uniqueId } from "../dom.js";
 import { catalog } from "../catalog.js";
 import { prettyUnit, unitTag } from "../format.js";
 import { statisticUnit } from "../limits.js";
 import { quantityOutput } from "../models.js";
-import { modelOf } from "../spec.js";
+import { asText, getPath, modelOf } from "../spec.js";
 import { textField, selectField, section } from "./fields.js";
 
 /** The editor's labels of the statistics that a limit or a design objective may bound. */
@@ -76,11 +78,120 @@ function presetModel(spec) {
   };
 }
 
+/** The limit statistics of each domain, as app/contract/limit_spec.py has them: the history's
+ * (LIMIT_HISTORY_STATISTICS), the spectral ones (LIMIT_SPECTRAL_STATISTICS) and the peaks that a
+ * limit may also take in the spectral domain with `domain: "spectral"` (LIMIT_SPECTRAL_PEAKS). */
+export const HISTORY_LIMIT_STATISTICS = ["max", "min", "abs_max", "rms", "weighted_rms", "vibration_total", "airborne_fraction"];
+export const SPECTRAL_LIMIT_STATISTICS = ["rms", "weighted_rms", "vibration_total", "expected_peak", "dlc", "lift_off_rate"];
+export const SPECTRAL_PEAKS = ["max", "min", "abs_max"];
+
+/** Where a limit is evaluated (limit_spec.resolved_domain): its `domain`, else the one domain
+ * that has its statistic, else the spectral one when the analysis runs the spectral mode. */
+export function limitDomain(limit, modes = []) {
+  if (limit.domain === "history" || limit.domain === "spectral") return limit.domain;
+  if (!HISTORY_LIMIT_STATISTICS.includes(limit.statistic)) return "spectral";
+  if (!SPECTRAL_LIMIT_STATISTICS.includes(limit.statistic)) return "history";
+  return modes.includes("spectral") ? "spectral" : "history";
+}
+
+/**
+ * Which of a limit's optional fields apply (pure; the rules of LimitSpec and Spec's guards):
+ * `domain` when its statistic is computed in both domains (with the spectral mode in this build:
+ * `spectral`), `crossings` for a spectral peak (max/min/abs_max with domain "spectral"),
+ * `max_probability` where there is a probability of exceeding: a spectral peak, or a limit
+ * evaluated over the history of more than one road realization (`realizations`).
+ * `{domain, domains, crossings, maxProbability, resolved}`.
+ */
+export function limitFields(limit, { modes = [], realizations = 1, spectral = true } = {}) {
+  const stat = limit.statistic;
+  const domains = [];
+  if (HISTORY_LIMIT_STATISTICS.includes(stat)) domains.push("history");
+  if (spectral && (SPECTRAL_LIMIT_STATISTICS.includes(stat) || SPECTRAL_PEAKS.includes(stat))) domains.push("spectral");
+  const peak = limit.domain === "spectral" && SPECTRAL_PEAKS.includes(stat);
+  const resolved = limitDomain(limit, modes);
+  return {
+    domain: domains.length > 1,
+    domains,
+    crossings: peak,
+    maxProbability: peak || (resolved === "history" && HISTORY_LIMIT_STATISTICS.includes(stat) && limit.domain !== "spectral" && realizations > 1),
+    resolved,
+  };
+}
+
 /** Add a limit to the spec, adding its output to `outputs` when the spec lists them. */
 export function addLimit(spec, limit) {
   spec.limits = [...(Array.isArray(spec.limits) ? spec.limits : []), limit];
   if (Array.isArray(spec.outputs) && !spec.outputs.includes(limit.output)) spec.outputs.push(limit.output);
   return spec;
+}
+
+const DOMAIN_LABELS = { history: "history: over the simulated time", spectral: "spectral: the stationary response" };
+
+/**
+ * The optional fields of limit `i`: the domain (automatic or one of the domains that compute
+ * its statistic), the crossing model of a spectral peak and the target probability. `update()`
+ * shows the ones that apply now; a field hidden is taken out of the spec (the API would refuse
+ * it) and kept to come back with its value when it applies again.
+ */
+function limitExtras(form, i, context) {
+  const base = `limits.${i}`;
+  const kept = {};
+  const domain = selectField(form, { path: `${base}.domain`, label: "Domain", options: [{ value: "", label: "automatic" }] });
+  const domainSelect = domain.querySelector("select");
+  const domainNote = h("span", { class: "hint" });
+  domainSelect.after(domainNote);
+  const crossings = selectField(form, {
+    path: `${base}.crossings`, label: "Crossings",
+    options: [
+      { value: "", label: "poisson: Rice's rate, independent (default)" },
+      { value: "vanmarcke", label: "vanmarcke: clumped crossings of a narrow band" },
+    ],
+  });
+  const crossingsSelect = crossings.querySelector("select");
+  const target = textField(form, {
+    path: `${base}.max_probability`, label: "Max probability", unit: "-",
+    hint: "a target for the probability of exceeding (0 to 1): the result adds the largest α whose upper probability is above it",
+  });
+  const targetInput = target.querySelector("input");
+  for (const [f, key] of [[domain, "domain"], [crossings, "crossings"], [target, "max_probability"]]) f.dataset.limitField = key;
+  /** Show or hide the field `key` of `lim`: hidden, its value leaves the spec (kept). */
+  const show = (lim, key, field, visible, control) => {
+    field.hidden = !visible;
+    if (!visible && lim[key] !== undefined) {
+      kept[key] = lim[key];
+      delete lim[key];
+    } else if (visible && lim[key] === undefined && kept[key] !== undefined) {
+      lim[key] = kept[key];
+      delete kept[key];
+      if (control === targetInput) targetInput.value = asText(lim[key]);
+    }
+    if (!visible) control.removeAttribute("aria-invalid");
+  };
+  const update = () => {
+    const lim = (form.spec.limits || [])[i];
+    if (!lim) return;
+    // "" is the select's automatic / default choice: the field left out
+    for (const key of ["domain", "crossings"]) if (lim[key] === "") delete lim[key];
+    const ctx = context();
+    // the domain first: the others depend on it
+    show(lim, "domain", domain, limitFields(lim, ctx).domain, domainSelect);
+    const on = limitFields(lim, ctx);
+    const wanted = [["", `automatic: ${on.resolved}`], ...on.domains.map((d) => [d, DOMAIN_LABELS[d]])];
+    if (lim.domain && !on.domains.includes(lim.domain)) wanted.push([lim.domain, String(lim.domain)]);
+    const have = [...domainSelect.options].map((o) => [o.value, o.textContent]);
+    if (JSON.stringify(have) !== JSON.stringify(wanted)) {
+      clear(domainSelect).append(...wanted.map(([value, text]) => h("option", { value }, text)));
+    }
+    domainSelect.value = lim.domain || "";
+    domainNote.textContent = on.resolved === "spectral" && !ctx.modes.includes("spectral")
+      ? "the analysis adds the spectral mode for it (an ISO 8608 road, a linear model)"
+      : "";
+    show(lim, "crossings", crossings, on.crossings, crossingsSelect);
+    crossingsSelect.value = lim.crossings || "";
+    show(lim, "max_probability", target, on.maxProbability, targetInput);
+  };
+  update();
+  return { fields: [domain, crossings, target], update };
 }
 
 export function limitsSection(form) {
@@ -92,9 +203,19 @@ export function limitsSection(form) {
     return catalog().outputsOf(type, seat).map((o) => ({ value: o.name, label: o.label }));
   };
   let shown = 0;
+  // per row: the optional fields (domain, crossings, max_probability) shown only where they apply
+  let extras = [];
+  const context = () => ({
+    modes: getPath(form.spec, "analysis.modes") ?? form.defaultFor("analysis.modes") ?? [],
+    realizations: Number(getPath(form.spec, "road.realizations") ?? 1),
+    spectral: catalog().statistics.length === 0 || catalog().statisticsOf("spectral").length > 0,
+  });
+  const refresh = () => extras.forEach((fn) => fn());
+  form.refreshers.push(refresh);
   const render = () => {
     for (let i = 0; i < shown; i += 1) form.forget(`limits.${i}`);
     shown = (form.spec.limits || []).length;
+    extras = [];
     clear(rows);
     (form.spec.limits || []).forEach((lim, i) => {
       const base = `limits.${i}`;
@@ -109,9 +230,11 @@ export function limitsSection(form) {
       const output = selectField(form, { path: `${base}.output`, label: "Output", options: outputs() });
       const statistic = selectField(form, { path: `${base}.statistic`, label: "Statistic", options: LIMIT_STATISTICS });
       for (const f of [output, statistic]) f.querySelector("select").addEventListener("change", relabel);
+      const { fields, update } = limitExtras(form, i, context);
+      extras.push(update);
       rows.append(h("div", { class: "grid limit-row", "data-limit": String(i) },
         textField(form, { path: `${base}.name`, label: "Limit", type: "text" }),
-        output, statistic, lower, upper,
+        output, statistic, lower, upper, ...fields,
         h("button", {
           type: "button", class: "secondary", "aria-label": `remove limit ${i + 1}`,
           onclick: () => {

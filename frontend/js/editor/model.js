@@ -1,17 +1,20 @@
 // The model section of the editor: the model picker (every model type of the catalog), the seat
 // of the half and full car, the schematic of the chosen model (schematic.js), and the parameter
 // cards in groups (the body, the front and the rear axle, the seat), each parameter crisp or
-// fuzzy as for the quarter car (param-card.js). The parameters, their groups and labels come from
-// the catalog; a model type picked for the first time starts from the first built-in spec of that
-// type (its model and outputs), and the model left is kept to come back to.
+// fuzzy as for the quarter car (param-card.js), and the nonlinear elements' panel (elements.js).
+// The parameters, their groups and labels come from the catalog; a model type picked for the first
+// time starts from the first built-in spec of that type (its model and outputs), and the model
+// left is kept to come back to.
 
 import { endpoints } from "../api.js";
 import { h, uniqueId } from "../dom.js";
 import { catalog } from "../catalog.js";
 import { draft } from "../draft.js";
+import { elementSlots } from "../elements.js";
 import { modelLabel, modelSummary, parameterGroups, setSeat, switchModel } from "../models.js";
 import { modelOf } from "../spec.js";
 import { section } from "./fields.js";
+import { elementsPanel } from "./elements.js";
 import { paramCard } from "./param-card.js";
 import { reference } from "./reference.js";
 import { schematicPanel } from "./schematic.js";
@@ -88,7 +91,8 @@ function seatToggle(form) {
 /** The model section (rendered again with the whole form when the model or the seat changes). */
 export function modelSection(form) {
   const { type, seat } = modelOf(form.spec);
-  const groups = parameterGroups(catalog(), type, seat, form.spec.model);
+  // the elements' cards are the Elements panel's (per element slot of the model type)
+  const groups = parameterGroups(catalog(), type, seat, form.spec.model, elementSlots(type));
   const panel = schematicPanel(() => draft.spec, (path) => form.focusField(path));
   const cards = groups.map((g) => h("div", { class: "param-group", "data-group": g.key },
     groups.length > 1 ? h("h3", { class: "group-title" }, g.title) : null,
@@ -97,7 +101,8 @@ export function modelSection(form) {
     `${modelSummary(reference.schema, type)} Any parameter may be crisp or a fuzzy number.`.trim(),
     h("div", { class: "model-head" }, picker(form), seatToggle(form)),
     panel.element,
-    ...cards);
+    ...cards,
+    elementsPanel(form));
   fieldset.dataset.section = "model";
   // the drawing follows every edit of the model's values
   fieldset.addEventListener("input", () => panel.refresh());
