@@ -140,6 +140,10 @@ function boundsCard(result) {
     if (out.vibration_total && out.vibration_total.length) {
       tables.push(boundTable(name, unit, "vibration_total", history("vibration_total"), out.vibration_total));
     }
+    if (out.airborne_fraction && out.airborne_fraction.length) {
+      // a share of the duration: dimensionless whatever the output's unit
+      tables.push(boundTable(name, "–", "airborne_fraction", history("airborne_fraction"), out.airborne_fraction));
+    }
     if (out.envelope && out.envelope.length) tables.push(envelopeTable(name, unit, out.envelope));
     if (!tables.length) continue;
     card.append(h("div", { class: "output-bounds", "data-output": name },

@@ -85,11 +85,17 @@ function tableEditor(form, { path, columns, fallback, kind, fallbackNote, captio
   const client = clientList();
   const note = h("p", { class: "hint table-note" });
   let inputs = [];
+  let restore = null;
+  // the default table is offered back once the spec has a table of its own
+  const syncRestore = () => {
+    if (restore) restore.hidden = !Array.isArray(getPath(form.spec, path));
+  };
   const rowsNow = () => inputs.map((pair) => pair.map((el) => el.value));
   const check = () => showClient(client, tableProblems(getPath(form.spec, path) ?? fallback, kind).map((p) => p.message));
   const write = (rows) => {
     setPath(form.spec, path, parseRows(rows, parseNumber));
     note.textContent = "";
+    syncRestore();
     check();
     form.changed();
   };
@@ -138,7 +144,7 @@ function tableEditor(form, { path, columns, fallback, kind, fallbackNote, captio
             render('[data-action="add-row"]');
           },
         }, "×"))))));
-    const restore = fallback
+    restore = fallback
       ? h("button", {
         type: "button", class: "small secondary", "data-action": "default-table",
         onclick: () => {
@@ -146,10 +152,11 @@ function tableEditor(form, { path, columns, fallback, kind, fallbackNote, captio
           if (section) delete section[path.split(".").pop()];
           check();
           form.changed();
-          render('[data-action="default-table"]');
+          render('[data-action="add-row"]');
         },
       }, "Use the default table")
       : null;
+    syncRestore();
     form.register(path, { errors, focus: (inputs[0] && inputs[0][0]) || addButton });
     clear(wrap).append(table, h("div", { class: "table-actions" }, addButton, restore), note, errors, client);
     check();

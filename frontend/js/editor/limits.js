@@ -125,7 +125,7 @@ export function addLimit(spec, limit) {
   return spec;
 }
 
-const DOMAIN_LABELS = { history: "history: over the simulated time", spectral: "spectral: the stationary response" };
+const DOMAIN_LABELS = { history: "history (time)", spectral: "spectral (stationary)" };
 
 /**
  * The optional fields of limit `i`: the domain (automatic or one of the domains that compute
@@ -143,14 +143,16 @@ function limitExtras(form, i, context) {
   const crossings = selectField(form, {
     path: `${base}.crossings`, label: "Crossings",
     options: [
-      { value: "", label: "poisson: Rice's rate, independent (default)" },
-      { value: "vanmarcke", label: "vanmarcke: clumped crossings of a narrow band" },
+      { value: "", label: "Poisson (default)" },
+      { value: "vanmarcke", label: "Vanmarcke" },
     ],
   });
   const crossingsSelect = crossings.querySelector("select");
+  const crossingsNote = h("span", { class: "hint" });
+  crossingsSelect.after(crossingsNote);
   const target = textField(form, {
     path: `${base}.max_probability`, label: "Max probability", unit: "-",
-    hint: "a target for the probability of exceeding (0 to 1): the result adds the largest α whose upper probability is above it",
+    hint: "target probability of exceeding (0 to 1): the result adds the largest α above it",
   });
   const targetInput = target.querySelector("input");
   for (const [f, key] of [[domain, "domain"], [crossings, "crossings"], [target, "max_probability"]]) f.dataset.limitField = key;
@@ -186,6 +188,9 @@ function limitExtras(form, i, context) {
     domainNote.textContent = on.resolved === "spectral" && !ctx.modes.includes("spectral")
       ? "the analysis adds the spectral mode for it (an ISO 8608 road, a linear model)"
       : "";
+    crossingsNote.textContent = lim.crossings === "vanmarcke"
+      ? "corrected for the clumped crossings of a narrow-band response"
+      : "Rice's rate of up-crossings, independent";
     show(lim, "crossings", crossings, on.crossings, crossingsSelect);
     crossingsSelect.value = lim.crossings || "";
     show(lim, "max_probability", target, on.maxProbability, targetInput);
