@@ -290,6 +290,18 @@ export function clearanceProblem(value) {
   return lo <= 0 ? `clearance must be > 0 over its whole range, got ${fmt(lo)}` : null;
 }
 
+/** The problem of a damper field as the API words it (null when none or not a number yet):
+ * a rate ("compression", "rebound") must be positive, a degressivity >= 0, over the whole range. */
+export function damperFieldProblem(field, value) {
+  const shape = shapeOf(value);
+  if (!shape.ok) return null;
+  const lo = shape.support[0];
+  if (field.endsWith("_degressivity")) {
+    return lo < 0 ? `${field} must be >= 0 over its whole range (a negative degressivity gives a damper of negative slope), got ${fmt(lo)}` : null;
+  }
+  return lo <= 0 ? `${field} must be positive over its whole range, got ${fmt(lo)}` : null;
+}
+
 /** Parse the rows of a table editor ([[text, text], ...]) into numbers (text kept as typed,
  * an empty cell ""), so the API's message names what is wrong. */
 export function parseRows(rows, parse) {

@@ -9,7 +9,7 @@ import { test } from "node:test";
 
 import { createCatalog } from "../js/catalog.js";
 import {
-  C1_SPLIT, ELEMENT_SLOTS, TABLE_VELOCITIES, centreOf, clearanceProblem, damperKind, defaultStopTable,
+  C1_SPLIT, ELEMENT_SLOTS, TABLE_VELOCITIES, centreOf, clearanceProblem, damperFieldProblem, damperKind, defaultStopTable,
   elementParameter, elementSlots, inElementSlot, parseRows, scaleParam, setDamperKind, setStop, setTire,
   tableProblems, tireKind,
 } from "../js/elements.js";
@@ -125,6 +125,10 @@ test("tables and clearances are checked in the API's words", () => {
   assert.equal(clearanceProblem({ type: "triangular", lower: -0.01, peak: 0.05, upper: 0.06 }),
     "clearance must be > 0 over its whole range, got -0.01");
   assert.equal(clearanceProblem(0.05), null);
+  assert.equal(damperFieldProblem("rebound", 0), "rebound must be positive over its whole range, got 0");
+  assert.equal(damperFieldProblem("compression", { type: "triangular", lower: 100, peak: 200, upper: 300 }), null);
+  assert.equal(damperFieldProblem("rebound_degressivity", 0), null);
+  assert.match(damperFieldProblem("compression_degressivity", -1), /^compression_degressivity must be >= 0 over its whole range .* got -1$/);
   assert.equal(clearanceProblem("x"), null); // not a number yet: the API's message names it
   assert.deepEqual(parseRows([["0", "0"], ["0.01", "a"], ["", "5"]], parseNumber), [[0, 0], [0.01, "a"], ["", 5]]);
 });

@@ -16,7 +16,14 @@ from typing import Any
 from playwright.sync_api import Page, expect
 
 from .conftest import SCREENSHOTS, Session
-from .test_dashboard import _field, _submit, _wait_valid, _watch
+from .test_dashboard import (
+    _field,
+    _no_horizontal_scroll,
+    _submit,
+    _unlabelled_controls,
+    _wait_valid,
+    _watch,
+)
 
 # the paper's case at a budget a browser test can wait for on the nonlinear simulator
 BUDGET = {
@@ -95,6 +102,8 @@ def test_build_a_nonlinear_quarter_car_in_the_elements_panel_and_run_it(session:
     expect(page.locator('[data-param^="model.damper."]')).to_have_count(4)
     page.select_option('select[data-element="damper:corner"]', "table")
     expect(page.locator('[data-table="model.damper.points"] tbody tr')).to_have_count(7)
+    expect(page.locator('[data-table="model.damper.points"] .client-errors li')).to_have_count(0)
+    _shot(page.locator('[data-element-block="damper"]'), "editor-elements-damper-table")
     page.select_option('select[data-element="damper:corner"]', "bilinear")
     expect(_field(page, "model.damper.compression")).to_have_value("1500")
 
@@ -148,7 +157,12 @@ def test_build_a_nonlinear_quarter_car_in_the_elements_panel_and_run_it(session:
     page.set_viewport_size({"width": 1280, "height": 1000})
     panel.scroll_into_view_if_needed()
     _shot(panel, "editor-elements")
+    page.set_viewport_size({"width": 420, "height": 800})
+    page.wait_for_timeout(200)
+    _no_horizontal_scroll(page)
+    _shot(panel, "editor-elements-420")
     page.set_viewport_size({"width": 1280, "height": 800})
+    assert _unlabelled_controls(page) == []
 
     draft = _draft(page)
     model = draft["model"]

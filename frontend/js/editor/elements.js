@@ -4,15 +4,16 @@
 // stop (off or on: a clearance, crisp or fuzzy in the usual card, and a force-penetration table
 // that starts as the engine's ADAMS/Car table from the API's schema). Switching a kind rewrites
 // the draft through elements.js (the kind left is kept to come back to) and draws the form again
-// (c1's card comes and goes with the damper). The tables are checked as they are typed with the
-// API's rules and words; the API's own 422 messages are shown at their fields as everywhere.
+// (c1's card comes and goes with the damper). The tables, the clearances and the damper's rates
+// are checked as they are typed with the API's rules and words (shown until the API's own 422
+// messages, which are shown at their fields as everywhere, come in).
 
 import { endpoints } from "../api.js";
 import { catalog } from "../catalog.js";
 import { clear, h, uniqueId } from "../dom.js";
 import { draft } from "../draft.js";
 import {
-  DAMPER_FIELDS, DAMPER_KINDS, STOPS, clearanceProblem, damperKind, defaultStopTable, elementParameter,
+  DAMPER_FIELDS, DAMPER_KINDS, STOPS, clearanceProblem, damperFieldProblem, damperKind, defaultStopTable, elementParameter,
   elementSlots, parseRows, setDamperKind, setStop, setTire, slotFieldDescription, tableProblems, tireKind,
 } from "../elements.js";
 import { unitTag } from "../format.js";
@@ -45,7 +46,7 @@ async function stopTemplate(type, slot, which) {
   return null;
 }
 
-/** The spec object at the slot's base, created when missing. */
+/** The spec object at the slot's base to edit, created when missing. */
 function sectionOf(form, slot) {
   let section = getPath(form.spec, slot.base);
   if (!section || typeof section !== "object") {
@@ -53,6 +54,12 @@ function sectionOf(form, slot) {
     setPath(form.spec, slot.base, section);
   }
   return section;
+}
+
+/** The spec object at the slot's base to read (an empty one, not added, when missing). */
+function readSection(form, slot) {
+  const section = getPath(form.spec, slot.base);
+  return section && typeof section === "object" ? section : {};
 }
 
 /** Draw the whole form again and focus `sel` (a kind changes the cards of the model section). */
@@ -168,7 +175,7 @@ function tableEditor(form, { path, columns, fallback, kind, fallbackNote, captio
 }
 
 function tireBlock(form, slot, def) {
-  const section = sectionOf(form, slot);
+  const section = readSection(form, slot);
   const path = `${slot.base}.tire`;
   const errors = form.errorList(path);
   const name = uniqueId("tire");
@@ -210,7 +217,7 @@ function cardWithCheck(form, meta, problem) {
 }
 
 function damperBlock(form, slot, type) {
-  const section = sectionOf(form, slot);
+  const section = readSection(form, slot);
   const kind = damperKind(section);
   const path = `${slot.base}.damper`;
   const errors = form.errorList(path);
@@ -231,7 +238,8 @@ function damperBlock(form, slot, type) {
     const c1 = elementParameter(cat, type, slot, "c1");
     body = h("p", { class: "hint" }, `The damper is linear: ${c1.label} ${c1.symbol} (its card above). A damper of another kind replaces it; its rates start from c1 (compression c1/2, rebound 3·c1/2: the mean is c1), and “none” brings c1 back.`);
   } else if (DAMPER_FIELDS[kind]) {
-    body = h("div", { class: "params" }, DAMPER_FIELDS[kind].map((f) => paramCard(form, elementParameter(cat, type, slot, `damper.${f}`))));
+    body = h("div", { class: "params" }, DAMPER_FIELDS[kind].map((f) => cardWithCheck(
+      form, elementParameter(cat, type, slot, `damper.${f}`), (v) => damperFieldProblem(f, v))));
   } else if (kind === "table") {
     body = tableEditor(form, {
       path: `${path}.points`, kind: "damper", columns: [["v", "m/s"], ["F", "N"]],
@@ -243,7 +251,7 @@ function damperBlock(form, slot, type) {
 }
 
 function stopBlock(form, slot, type, def, which) {
-  const section = sectionOf(form, slot);
+  const section = readSection(form, slot);
   const path = `${slot.base}.${which}`;
   const on = Boolean(section[which]);
   const errors = form.errorList(path);
@@ -277,7 +285,7 @@ function stopBlock(form, slot, type, def, which) {
 /** The lift-off statistic at hand: a button adding the contact force and airborne_fraction
  * (the share of the time airborne) when the tire is unilateral and the spec does not ask it. */
 function airborneHint(form, slot) {
-  const section = sectionOf(form, slot);
+  const section = readSection(form, slot);
   if (tireKind(section) !== "unilateral") return null;
   const stats = getPath(form.spec, "analysis.statistics") ?? form.defaultFor("analysis.statistics") ?? [];
   const outputs = form.spec.outputs;
