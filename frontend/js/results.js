@@ -284,6 +284,7 @@ function groupFigures(names, outputs, model) {
     if (mine.length) groups.push({ key, label, names: mine });
   };
   pick("inputs", "Inputs and road", ["inputs", "road"]);
+  pick("elements", "Nonlinear elements", ["elements"]);
   pick("convergence", "Search convergence", ["convergence"]);
   const rest = names.filter((n) => !taken.has(n));
   if (rest.length) groups.push({ key: "other", label: "Other", names: rest });

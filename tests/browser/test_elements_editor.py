@@ -196,6 +196,12 @@ def test_build_a_nonlinear_quarter_car_in_the_elements_panel_and_run_it(session:
         cell = rows.nth(i).locator("td.upper")
         assert float(cell.get_attribute("title") or "nan") == bound["upper"]
     _shot(page.locator('.output-bounds[data-output="contact_force"]'), "results-airborne")
+    # the elements' force laws in a tab of their own
+    page.click('#figures [role=tab][data-group="elements"]')
+    figure = page.locator('#figures [role=tabpanel]:not([hidden]) figure[data-figure="elements"]')
+    expect(figure.locator(".js-plotly-plot .main-svg").first).to_be_attached(timeout=30_000)
+    figure.scroll_into_view_if_needed()
+    _shot(figure, "results-elements-figure")
 
     # "Edit a copy" brings the elements back into the panel
     page.click("#edit-copy")
