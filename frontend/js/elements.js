@@ -6,14 +6,16 @@
 // The panel is driven by the element *slots* of a model type (ELEMENT_SLOTS): a slot is the
 // section of the spec that holds one set of elements ("model" for the quarter car's one corner).
 // Elements per axle of the half and full car are more entries there ({key: "front", base:
-// "model.front", title: "Front axle"}), nothing else: every path below is `${slot.base}.<field>`.
+// "model.front", title: "Front axle", contact: "front_contact_force"}), nothing else: every path
+// below is `${slot.base}.<field>`.
 
 import { shapeOf } from "./fuzzy.js";
 
 /** The element slots of each model type: `base` is the spec section holding `tire`, `c1`,
- * `damper`, `bump_stop` and `rebound_stop`; `title` heads its part of the panel. */
+ * `damper`, `bump_stop` and `rebound_stop`; `title` heads its part of the panel; `contact` is
+ * the output whose `airborne_fraction` counts the slot's lift-off. */
 export const ELEMENT_SLOTS = {
-  quarter_car: [{ key: "corner", base: "model", title: "The wheel's corner" }],
+  quarter_car: [{ key: "corner", base: "model", title: "The wheel's corner", contact: "contact_force" }],
 };
 
 /** The element slots of a model type ([] when it has none). */

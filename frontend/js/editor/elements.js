@@ -282,14 +282,16 @@ function stopBlock(form, slot, type, def, which) {
     ...parts, errors);
 }
 
-/** The lift-off statistic at hand: a button adding the contact force and airborne_fraction
- * (the share of the time airborne) when the tire is unilateral and the spec does not ask it. */
+/** The lift-off statistic at hand: a button adding the slot's contact force and
+ * airborne_fraction (the share of the time airborne) when the tire is unilateral and the spec
+ * does not ask it. */
 function airborneHint(form, slot) {
   const section = readSection(form, slot);
   if (tireKind(section) !== "unilateral") return null;
   const stats = getPath(form.spec, "analysis.statistics") ?? form.defaultFor("analysis.statistics") ?? [];
   const outputs = form.spec.outputs;
-  if (Array.isArray(stats) && stats.includes("airborne_fraction") && (!Array.isArray(outputs) || outputs.includes("contact_force"))) return null;
+  const contact = slot.contact || "contact_force";
+  if (Array.isArray(stats) && stats.includes("airborne_fraction") && (!Array.isArray(outputs) || outputs.includes(contact))) return null;
   const stat = catalog().statistic("airborne_fraction", "history");
   return h("p", { class: "hint airborne-hint" },
     `The wheel may leave the road: the ${stat.label} bounds how long. `,
@@ -299,7 +301,7 @@ function airborneHint(form, slot) {
         const now = Array.isArray(stats) ? [...stats] : [];
         if (!now.includes("airborne_fraction")) now.push("airborne_fraction");
         setPath(form.spec, "analysis.statistics", now);
-        if (Array.isArray(outputs) && !outputs.includes("contact_force")) outputs.push("contact_force");
+        if (Array.isArray(outputs) && !outputs.includes(contact)) outputs.push(contact);
         redraw(form, '[data-path="analysis.statistics"] input[value="airborne_fraction"]');
       },
     }, "Bound the time airborne"));
