@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Final
 
 import numba
@@ -30,6 +31,7 @@ from app.engine.nonlinear._kernel import (
     N_OUT,
     nonlinear_kernel,
 )
+from app.engine.nonlinear._regime import regime_kernel
 from app.engine.quarter_car import QuarterCarParams, check_dt
 from app.engine.simulate import LANES, SimulationResult, check_threads, pack_coefficients
 
@@ -40,6 +42,7 @@ __all__ = [
     "OUTPUTS",
     "NonlinearResult",
     "pack_nonlinear",
+    "pack_regimes",
     "simulate_nonlinear",
 ]
 
@@ -57,11 +60,18 @@ OUTPUTS: Final[tuple[str, ...]] = (
 FRACTIONS: Final[tuple[str, ...]] = ("airborne", "bump_stop", "rebound_stop")
 #: The element forces' histories of ``simulate_nonlinear(..., element_forces=True)`` [N].
 ELEMENT_FORCES: Final[tuple[str, ...]] = ("damper_force", "bump_stop_force", "rebound_stop_force")
-#: RK4 substep control: ``dt/n·λ <= θ`` (see :mod:`._kernel`). The error this gives is measured
-#: against ``solve_ivp`` in tests/test_nonlinear.py (below 1e-6 of every output's range).
+#: RK4 substep control of the degressive damper's kernel: ``dt/n·λ <= θ`` (see :mod:`._kernel`).
+#: The error this gives is measured against ``solve_ivp`` in tests/test_nonlinear.py (below 1e-6
+#: of every output's range). The other elements are piecewise linear: :mod:`._regime` steps them
+#: exactly per regime and does not read θ.
 DEFAULT_THETA: Final[float] = 0.1
+#: Slope changes of a table below this fraction of its largest are collinear points (no kink):
+#: the regime kernel drops them (the force changes by at most that fraction of a slope times
+#: the penetration).
+_COLLINEAR: Final[float] = 1.0e-9
 
 
+LAST_EVENT_SHARE = None
 NonlinearResult = SimulationResult
 """The nonlinear simulator's result: a :class:`~app.engine.simulate.SimulationResult` whose
 ``fractions`` hold, per name of :data:`FRACTIONS`, the share ``(B,)`` of the ``N`` samples in
@@ -155,6 +165,157 @@ def pack_nonlinear(
             kn[:, 2 * r + 1, i] = ds_i
     nk = np.array([len(r[0]) for r in rows], dtype=np.int64)
     return coef, kn, nk, degressive
+
+
+RegimePack = tuple[
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+]
+
+
+def _kinks(e: NDArray[np.float64], ds: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """The knots of a hinge form that are kinks (slope change above :data:`_COLLINEAR` of the
+    largest)."""
+    return np.asarray(np.abs(ds) > _COLLINEAR * max(float(np.max(np.abs(ds), initial=0.0)), 1e-300))
+
+
+def pack_regimes(params: QuarterCarParams, g: ArrayLike, elements: Elements) -> RegimePack:
+    """The piecewise-linear elements as segments for :func:`._regime.regime_kernel`:
+    ``var`` (B, 7), the stops' knots on the working space ``sk`` (B, nS - 1) with each
+    segment's slope ``sK`` and constant ``sF`` (B, nS), the damper's knots on the relative
+    velocity ``dk`` (B, nD - 1) with ``dC``, ``dF`` (B, nD). Not for the degressive damper."""
+    B = len(params)
+    grav = _per_variant("g", np.asarray(g, dtype=np.float64), B)
+    if not np.all(np.isfinite(grav)) or np.any(grav <= 0.0):
+        raise ValueError("g must be positive and finite")
+    var = np.empty((B, 7))
+    var[:, 0] = 1.0 / params.m1
+    var[:, 1] = 1.0 / params.m2
+    var[:, 2] = params.k1
+    var[:, 3] = params.k2
+    var[:, 4] = (params.m1 + params.m2) * grav
+    var[:, 5] = -np.inf
+    var[:, 6] = np.inf
+    # the stops on s: bump knots at s = -(clearance + e) (active below), rebound knots at
+    # s = clearance + e (active above), each adding ds·s - ds·knot to F where active
+    knots: list[NDArray[np.float64]] = []
+    slopes: list[NDArray[np.float64]] = []
+    below: list[bool] = []
+    for stop, sign, col in ((elements.bump_stop, -1.0, 5), (elements.rebound_stop, 1.0, 6)):
+        if stop is None:
+            continue
+        clearance = _per_variant("stop clearance", stop.clearance, B)
+        var[:, col] = sign * clearance
+        e, ds = stop.knots()
+        keep = _kinks(e, ds)
+        for e_i, ds_i in zip(e[keep], ds[keep], strict=True):
+            knots.append(sign * (clearance + e_i))
+            slopes.append(np.full(B, ds_i))
+            below.append(sign < 0.0)
+    if knots:
+        sk = np.stack(knots, axis=1)
+        order = np.argsort(sk[0])
+        sk = np.ascontiguousarray(sk[:, order])
+        if np.any(np.diff(sk, axis=1) <= 0.0):
+            raise ValueError("stop knots must be distinct")  # pragma: no cover - clearances > 0
+        dsk = np.stack(slopes, axis=1)[:, order]
+        blw = np.array(below)[order]
+    else:
+        sk = np.zeros((B, 0))
+        dsk = np.zeros((B, 0))
+        blw = np.zeros(0, dtype=bool)
+    nS = sk.shape[1] + 1
+    sK = np.zeros((B, nS))
+    sF = np.zeros((B, nS))
+    for i in range(sk.shape[1]):
+        seg = slice(0, i + 1) if blw[i] else slice(i + 1, nS)
+        sK[:, seg] += dsk[:, i : i + 1]
+        sF[:, seg] -= (dsk[:, i] * sk[:, i])[:, None]
+    damper = elements.damper
+    if damper is None or damper.is_linear:
+        c = params.c1 if damper is None else _per_variant("damper compression", damper.compression, B)
+        dk = np.zeros((B, 0))
+        dC = np.asarray(c, dtype=np.float64).reshape(B, 1).copy()
+        dF = np.zeros((B, 1))
+    elif damper.kind == "table":
+        x, y = np.array(damper.points).T
+        _, s0, e, ds = hinge_form(x, y)
+        a = -float(np.sum(ds * np.maximum(0.0, -e)))
+        keep = _kinks(e, ds)
+        e, ds = e[keep], ds[keep]
+        dk = np.tile(e, (B, 1))
+        dC = np.tile(s0 + np.concatenate([[0.0], np.cumsum(ds)]), (B, 1))
+        dF = np.tile(a - np.concatenate([[0.0], np.cumsum(ds * e)]), (B, 1))
+    elif damper.kind == "bilinear":
+        dk = np.zeros((B, 1))
+        dC = np.stack(
+            [
+                _per_variant("damper compression", damper.compression, B),
+                _per_variant("damper rebound", damper.rebound, B),
+            ],
+            axis=1,
+        )
+        dF = np.zeros((B, 2))
+    else:
+        raise ValueError("the degressive damper is not piecewise linear")
+    return (
+        var,
+        np.ascontiguousarray(sk),
+        sK,
+        sF,
+        np.ascontiguousarray(dk),
+        np.ascontiguousarray(dC),
+        dF,
+    )
+
+
+def _run_regimes(
+    pack: RegimePack,
+    unilateral: bool,
+    row: NDArray[np.intp],
+    scale: NDArray[np.float64],
+    road: NDArray[np.float64],
+    dt: float,
+    n_parts: int,
+    envelope: bool,
+    histories: bool,
+    hist_slot: NDArray[np.intp],
+    red_f: NDArray[np.float64],
+    red_i: NDArray[np.int64],
+    counts: NDArray[np.int64],
+    env_f: NDArray[np.float64],
+    env_i: NDArray[np.int64],
+    hist: NDArray[np.float64],
+) -> None:
+    """:func:`._regime.regime_kernel` on ``n_parts`` contiguous variant ranges in threads (the
+    kernel releases the GIL), the parts' envelopes merged into part 0 in batch order."""
+    B = pack[0].shape[0]
+    bounds = [(p * B) // n_parts for p in range(n_parts + 1)]
+
+    def part(p: int) -> None:
+        regime_kernel(
+            bounds[p], bounds[p + 1], *pack, unilateral, row, scale, road, dt, envelope,
+            histories, hist_slot, red_f, red_i, counts, env_f[p], env_i[p], hist,
+        )  # fmt: skip
+
+    if n_parts == 1:
+        part(0)
+    else:
+        with ThreadPoolExecutor(n_parts) as pool:
+            list(pool.map(part, range(n_parts)))
+    if envelope:
+        for p in range(1, n_parts):
+            up = env_f[p, :N_OUT] > env_f[0, :N_OUT]
+            lo = env_f[p, N_OUT:] < env_f[0, N_OUT:]
+            env_f[0, :N_OUT][up] = env_f[p, :N_OUT][up]
+            env_i[0, :N_OUT][up] = env_i[p, :N_OUT][up]
+            env_f[0, N_OUT:][lo] = env_f[p, N_OUT:][lo]
+            env_i[0, N_OUT:][lo] = env_i[p, N_OUT:][lo]
 
 
 def _element_forces(
@@ -263,8 +424,8 @@ def simulate_nonlinear(
     if not np.all(np.isfinite(scale)):
         raise ValueError("road_scale must be finite")
     n_threads = check_threads(threads)
-    coef, kn, nk, degressive = pack_nonlinear(params, g, elements, dt)
-    n_chunks = (B + LANES - 1) // LANES
+    degressive = elements.damper is not None and elements.damper.kind == "degressive"
+    n_chunks = (B + LANES - 1) // LANES if degressive else B
     n_parts = max(1, min(n_threads, n_chunks))
     histories = histories or element_forces
     # history rows: the requested outputs; with the element forces the relative velocity (the
@@ -285,21 +446,34 @@ def simulate_nonlinear(
         hist = np.empty((0, 0, 0))
     red_f = np.empty((B, 3 * N_OUT))
     red_i = np.empty((B, 2 * N_OUT), dtype=np.int64)
-    counts = np.empty((B, 3), dtype=np.int64)
+    # the regime kernel's fourth count: its event steps (the share of the intervals stepped in
+    # pieces, :attr:`NonlinearResult.event_fraction`)
+    counts = np.zeros((B, 3 if degressive else 4), dtype=np.int64)
     n_env = N if envelope else 0
     env_f = np.empty((n_parts, 2 * N_OUT, n_env))
     env_i = np.empty((n_parts, 2 * N_OUT, n_env), dtype=np.int64)
-    previous = numba.get_num_threads()
-    if n_threads != previous:
-        numba.set_num_threads(n_threads)
-    try:
-        nonlinear_kernel(
-            coef, kn, nk, degressive, row, scale, road_arr, dt, float(theta), n_parts,
-            bool(envelope), bool(histories), hist_slot, red_f, red_i, counts, env_f, env_i, hist,
-        )  # fmt: skip
-    finally:
+    if degressive:
+        coef, kn, nk, _ = pack_nonlinear(params, g, elements, dt)
+        previous = numba.get_num_threads()
         if n_threads != previous:
-            numba.set_num_threads(previous)
+            numba.set_num_threads(n_threads)
+        try:
+            nonlinear_kernel(
+                coef, kn, nk, degressive, row, scale, road_arr, dt, float(theta), n_parts,
+                bool(envelope), bool(histories), hist_slot, red_f, red_i, counts, env_f, env_i,
+                hist,
+            )  # fmt: skip
+        finally:
+            if n_threads != previous:
+                numba.set_num_threads(previous)
+    else:
+        _run_regimes(
+            pack_regimes(params, g, elements), elements.tire == "unilateral", row, scale,
+            road_arr, dt, n_parts, bool(envelope), bool(histories), hist_slot, red_f, red_i,
+            counts, env_f, env_i, hist,
+        )  # fmt: skip
+    global LAST_EVENT_SHARE
+    LAST_EVENT_SHARE = counts[:, 3] / max(N - 1, 1) if counts.shape[1] > 3 else None
     at = {name: OUTPUTS.index(name) for name in names}
     hists = {n: hist[s] for s, n in enumerate(names)} if histories else None
     if element_forces and hists is not None:
