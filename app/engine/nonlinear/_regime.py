@@ -46,12 +46,18 @@ from typing import Final
 import numpy as np
 from numba import njit
 
+from app.engine.simulate import LANES
+
 #: Coefficients of one regime: ``Φ`` (16, row-major), ``γ0`` (4), ``γ1`` (4), ``δ`` (4).
 N_RC: Final[int] = 28
 #: Further per-regime values (:func:`_regime_info`).
 N_INFO: Final[int] = 13
 #: Outputs, in the order of :data:`app.engine.nonlinear._simulate.OUTPUTS`.
 N_OUT: Final[int] = 5
+#: Rows of the lane outputs ``Y``: acceleration, tire force, working space, road holding, raw
+#: contact force, relative velocity, suspension force, relative acceleration (then, in ``YN``
+#: only, the raw contact force's rate at the step's start and end).
+NY: Final[int] = 10
 #: Most pieces of one event step (beyond, the rest of the interval is one piece).
 MAX_PIECES: Final[int] = 64
 _FASTMATH = {"contract"}
@@ -76,14 +82,14 @@ def _rhs(K, C, F0, k2t, T0, im1, im2, z, out):  # type: ignore[no-untyped-def]  
 def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Advance the augmented state ``z`` (7,) by ``sigma`` in place: the regime's Taylor series
     in ``m`` substeps of ``sigma·rho/m <= 1/2``, each to the first term whose bound
-    ``(sigma·rho/m)^n/n!`` is below 1e-18 (at most 16 terms at 1/2, 13 at the paper car's
+    ``(sigma·rho/m)^n/n!`` is below 2^-53 (at most 14 terms at 1/2, 11 at the paper car's
     ``h·ρ`` of 0.26). ``T``, ``D``: unused scratch (kept for the signature)."""
     m = max(1, int(np.ceil(sigma * rho * 2.0)))
     hs = sigma / m
     hr = hs * rho
     n_terms = 1
     bound = hr
-    while bound > 1.0e-18 and n_terms < 40:
+    while bound > 1.1e-16 and n_terms < 40:
         n_terms += 1
         bound *= hr / n_terms
     y0, y1, y2, y3, u, du, one = z[0], z[1], z[2], z[3], z[4], z[5], z[6]
@@ -99,9 +105,9 @@ def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma, T, D):  # type: ignore[n
         for n in range(2, n_terms + 1):
             c = hs / n
             f = K * (t0 - t1) + C * (t2 - t3)
-            a3 = (f + k2t * (tu - t1)) * im2
+            a3 = (f + k2t * (tu - t1)) * (c * im2)
             tu = 0.0
-            t0, t1, t2, t3 = c * t2, c * t3, c * (-f * im1), c * a3
+            t0, t1, t2, t3 = c * t2, c * t3, f * (-c * im1), a3
             s0 += t0
             s1 += t1
             s2 += t2
@@ -285,9 +291,35 @@ def _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u):  # type: 
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _enter(j, b, x0, x1, x2, x3, u, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, RC, have, CUR, Y, E, E2, z, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Lane ``j`` (variant ``b``) at a state found otherwise than by its regime's exact step:
+    its regime (coefficients computed on first use into ``RC[j]``) copied into ``CUR[:, j]``,
+    its outputs at the sample into ``Y[:, j]`` (acceleration, tire force, working space, road
+    holding, the raw contact force, relative velocity, suspension force)."""
+    r = _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u)
+    if not have[j, r]:
+        _regime_info(r, b, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, RC[j, r],
+                     E, E2, z, T, D)  # fmt: skip
+        have[j, r] = True
+    for q in range(N_RC + N_INFO):
+        CUR[q, j] = RC[j, r, q]
+    s = x0 - x1
+    v = x2 - x3
+    f = CUR[N_RC, j] * s + CUR[N_RC + 1, j] * v + CUR[N_RC + 2, j]
+    Y[0, j] = -f * var[b, 0]
+    Y[1, j] = CUR[N_RC + 3, j] * (u - x1) + CUR[N_RC + 4, j]
+    Y[2, j] = s
+    Y[3, j] = x1 - u
+    Y[4, j] = var[b, 4] + var[b, 3] * (u - x1)
+    Y[5, j] = v
+    Y[6, j] = f
+    Y[7, j] = Y[0, j] - (f + Y[1, j]) * var[b, 1]
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
 def regime_kernel(  # type: ignore[no-untyped-def]
-    b_lo,
-    b_hi,
+    c_lo,
+    c_hi,
     var,
     sk,
     sK,
@@ -310,21 +342,28 @@ def regime_kernel(  # type: ignore[no-untyped-def]
     env_i,
     hist,
 ):  # pragma: no cover - compiled
-    """Run variants ``b_lo <= b < b_hi``. Per variant ``var`` (B, 7) = ``1/m1, 1/m2, k1, k2,
-    W``, ``-`` the bump stop's clearance and the rebound stop's (``∓inf`` without); the stops'
-    segments on ``s``: ascending knots ``sk`` (B, nS - 1), slopes ``sK`` and hinge constants
-    ``sF`` (B, nS) (their part of ``F`` is ``sK·s + sF``); the damper's on ``v``: ``dk``
-    (B, nD - 1), ``dC``, ``dF`` (B, nD); ``unilateral`` the tire. Results as
-    :func:`app.engine.nonlinear._kernel.nonlinear_kernel`'s (``red_f``, ``red_i``, ``counts``
-    with a fourth column, if there, of the event steps; the histories ``hist`` with slots
-    ``hist_slot``), the envelopes ``env_f`` / ``env_i`` (10, N) of these variants only (the
-    first variant attaining each)."""
+    """Run the lane chunks ``c_lo <= c < c_hi`` (variants ``c·LANES`` on). Per variant ``var``
+    (B, 7) = ``1/m1, 1/m2, k1, k2, W``, ``-`` the bump stop's clearance and the rebound
+    stop's (``∓inf`` without); the stops' segments on ``s``: ascending knots ``sk``
+    (B, nS - 1), slopes ``sK`` and hinge constants ``sF`` (B, nS) (their part of ``F`` is
+    ``sK·s + sF``); the damper's on ``v``: ``dk`` (B, nD - 1), ``dC``, ``dF`` (B, nD);
+    ``unilateral`` the tire. Results as :func:`app.engine.nonlinear._kernel.nonlinear_kernel`'s
+    (``red_f``, ``red_i``, ``counts`` with a fourth column, if there, of the event steps; the
+    histories ``hist`` with slots ``hist_slot``), the envelopes ``env_f`` / ``env_i`` (10, N) of
+    these variants only (the first variant attaining each).
+
+    The exact steps of all lanes are one vector loop (each lane's current regime coefficients
+    in ``CUR``); the lanes whose step left its regime then take their event step one by one."""
+    W = LANES
+    nw = min(LANES, road.shape[0] * LANES)  # = LANES, as a run-time value (see below)
+    B = var.shape[0]
     N = road.shape[1]
     nD = dk.shape[1] + 1
     nT = 2 if unilateral else 1
     n_reg = (sk.shape[1] + 1) * nD * nT
     h = dt
     inv_h = 1.0 / dt
+    h3 = dt / 3.0
     if do_env:
         for q in range(N_OUT):
             for k in range(N):
@@ -332,8 +371,22 @@ def regime_kernel(  # type: ignore[no-untyped-def]
                 env_f[N_OUT + q, k] = np.inf
                 env_i[q, k] = -1
                 env_i[N_OUT + q, k] = -1
-    RC = np.empty((n_reg, N_RC + N_INFO))
-    have = np.zeros(n_reg, dtype=np.bool_)
+    NQ = N_RC + N_INFO
+    RC = np.empty((W, n_reg, NQ))
+    have = np.zeros((W, n_reg), dtype=np.bool_)
+    CUR = np.empty((NQ, W))
+    V = np.empty((7, W))
+    X = np.empty((4, W))
+    XN = np.empty((4, W))
+    Y = np.empty((NY, W))
+    YN = np.empty((NY, W))
+    OK = np.empty(W)
+    U0 = np.empty(W)
+    U1 = np.empty(W)
+    bs = np.empty(W, dtype=np.int64)
+    R = np.empty((3 * N_OUT, W))
+    I = np.empty((2 * N_OUT, W), dtype=np.int64)  # noqa: E741
+    CNT = np.empty((4, W), dtype=np.int64)
     E = np.empty((7, 7))
     E2 = np.empty((7, 7))
     z = np.empty(7)
@@ -343,141 +396,162 @@ def regime_kernel(  # type: ignore[no-untyped-def]
     P0 = np.empty(5)
     D1 = np.empty(5)
     P1 = np.empty(5)
-    Y = np.empty(N_OUT + 1)
-    R = np.empty(3 * N_OUT)
-    I = np.empty(2 * N_OUT, dtype=np.int64)  # noqa: E741
-    for b in range(b_lo, b_hi):
-        im1, im2, k2, W = var[b, 0], var[b, 1], var[b, 3], var[b, 4]
-        thr_b, thr_r = var[b, 5], var[b, 6]
-        for r in range(n_reg):
-            have[r] = False
-        rw = row[b]
-        sc = scale[b]
-        u0 = sc * road[rw, 0]
-        x0, x1, x2, x3 = u0, u0, 0.0, 0.0
-        for q in range(N_OUT):
-            R[q] = -np.inf
-            R[N_OUT + q] = np.inf
-            R[2 * N_OUT + q] = 0.0
-        for q in range(2 * N_OUT):
-            I[q] = 0
-        c_air = 0
-        c_bump = 0
-        c_reb = 0
-        c_event = 0
-        fresh = True  # the regime and the outputs are to be found from the state
-        r = 0
-        c = RC[0]
-        a1 = tf = s = rh = raw = v = f = 0.0
-        for k in range(N):
-            if fresh:
-                r = _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u0)
-                if not have[r]:
-                    _regime_info(r, b, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h,
-                                 RC[r], E, E2, z, T, Dd)  # fmt: skip
-                    have[r] = True
-                c = RC[r]
-                s = x0 - x1
-                v = x2 - x3
-                f = c[N_RC] * s + c[N_RC + 1] * v + c[N_RC + 2]
-                tf = c[N_RC + 3] * (u0 - x1) + c[N_RC + 4]
-                a1 = -f * im1
-                rh = x1 - u0
-                raw = W + k2 * (u0 - x1)
-                fresh = False
-            cfo = W + tf
-            Y[0] = a1
-            Y[1] = tf
-            Y[2] = s
-            Y[3] = rh
-            Y[4] = cfo
-            Y[5] = v
+    for c in range(c_lo, c_hi):
+        b0 = c * W
+        nv = min(W, B - b0)
+        for j in range(W):
+            b = b0 + min(j, nv - 1)
+            bs[j] = b
+            for q in range(7):
+                V[q, j] = var[b, q]
+            for r in range(n_reg):
+                have[j, r] = False
+            u0 = scale[b] * road[row[b], 0]
+            U0[j] = u0
+            X[0, j] = u0
+            X[1, j] = u0
+            X[2, j] = 0.0
+            X[3, j] = 0.0
             for q in range(N_OUT):
-                y = Y[q]
-                if y > R[q]:
-                    R[q] = y
-                    I[q] = k
-                if y < R[N_OUT + q]:
-                    R[N_OUT + q] = y
-                    I[N_OUT + q] = k
-                R[2 * N_OUT + q] += y * y
-            c_air += 1 if raw < 0.0 else 0
-            # the stops engaged: s below -(bump clearance), above the rebound clearance
-            c_bump += 1 if s < thr_b else 0
-            c_reb += 1 if s > thr_r else 0
+                R[q, j] = -np.inf
+                R[N_OUT + q, j] = np.inf
+                R[2 * N_OUT + q, j] = 0.0
+            for q in range(2 * N_OUT):
+                I[q, j] = 0
+            for q in range(4):
+                CNT[q, j] = 0
+            _enter(j, b, u0, u0, 0.0, 0.0, u0, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral,
+                   h, RC, have, CUR, Y, E, E2, z, T, Dd)  # fmt: skip
+        for k in range(N):
+            # the outputs at the sample
+            for j in range(W):
+                for q in range(N_OUT):
+                    y = Y[q, j] if q != 4 else V[4, j] + Y[1, j]
+                    m = R[q, j]
+                    I[q, j] = k if y > m else I[q, j]
+                    R[q, j] = max(m, y)
+                    m = R[N_OUT + q, j]
+                    I[N_OUT + q, j] = k if y < m else I[N_OUT + q, j]
+                    R[N_OUT + q, j] = min(m, y)
+                    R[2 * N_OUT + q, j] += y * y
+                CNT[0, j] += 1 if Y[4, j] < 0.0 else 0
+                CNT[1, j] += 1 if Y[2, j] < V[5, j] else 0
+                CNT[2, j] += 1 if Y[2, j] > V[6, j] else 0
             if do_hist:
                 for o in range(N_OUT + 1):
                     sl = hist_slot[o]
                     if sl >= 0:
-                        hist[sl, b, k] = Y[o]
+                        for j in range(nv):
+                            y = Y[o, j] if o != 4 else V[4, j] + Y[1, j]
+                            hist[sl, b0 + j, k] = y
             if do_env:
                 for o in range(N_OUT):
-                    y = Y[o]
-                    if y > env_f[o, k]:
-                        env_f[o, k] = y
-                        env_i[o, k] = b
-                    if y < env_f[N_OUT + o, k]:
-                        env_f[N_OUT + o, k] = y
-                        env_i[N_OUT + o, k] = b
+                    for j in range(nv):
+                        y = Y[o, j] if o != 4 else V[4, j] + Y[1, j]
+                        if y > env_f[o, k]:
+                            env_f[o, k] = y
+                            env_i[o, k] = b0 + j
+                        if y < env_f[N_OUT + o, k]:
+                            env_f[N_OUT + o, k] = y
+                            env_i[N_OUT + o, k] = b0 + j
             if k == N - 1:
                 break
-            u1 = sc * road[rw, k + 1]
-            # the regime's exact step
-            n0 = (c[0] * x0 + c[1] * x1) + (c[2] * x2 + c[3] * x3) + (c[16] * u0 + c[20] * u1 + c[24])
-            n1 = (c[4] * x0 + c[5] * x1) + (c[6] * x2 + c[7] * x3) + (c[17] * u0 + c[21] * u1 + c[25])
-            n2 = (c[8] * x0 + c[9] * x1) + (c[10] * x2 + c[11] * x3) + (c[18] * u0 + c[22] * u1 + c[26])
-            n3 = (c[12] * x0 + c[13] * x1) + (c[14] * x2 + c[15] * x3) + (c[19] * u0 + c[23] * u1 + c[27])
-            # the end's outputs in the regime, and whether the step stayed in it: the end
-            # inside, and every boundary's Bézier control points above the margin
-            du = (u1 - u0) * inv_h
-            s1 = n0 - n1
-            v1 = n2 - n3
-            f1 = c[N_RC] * s1 + c[N_RC + 1] * v1 + c[N_RC + 2]
-            tf1 = c[N_RC + 3] * (u1 - n1) + c[N_RC + 4]
-            a11 = -f1 * im1
-            raw1 = W + k2 * (u1 - n1)
-            ar0 = a1 - (f + tf) * im2
-            ar1 = a11 - (f1 + tf1) * im2
-            mu = c[N_RC + 5]
-            h3 = h / 3.0
-            s_lo, s_hi, v_lo, v_hi = c[N_RC + 6], c[N_RC + 7], c[N_RC + 8], c[N_RC + 9]
-            ts, tfar = c[N_RC + 10], c[N_RC + 11]
-            ms = mu * (abs(v) + abs(v1))
-            ma = mu * (abs(ar0) + abs(ar1))
-            g0 = ts * raw + tfar
-            g1 = ts * raw1 + tfar
-            gp0 = ts * k2 * (du - x3)
-            gp1 = ts * k2 * (du - n3)
-            mt = mu * (abs(gp0) + abs(gp1))
-            ok = (
-                (s1 > s_lo) & (s1 < s_hi) & (v1 > v_lo) & (v1 < v_hi) & (g1 > 0.0)
-                & (s - s_lo + h3 * v > ms) & (s1 - s_lo - h3 * v1 > ms)
-                & (s_hi - s - h3 * v > ms) & (s_hi - s1 + h3 * v1 > ms)
-                & (v - v_lo + h3 * ar0 > ma) & (v1 - v_lo - h3 * ar1 > ma)
-                & (v_hi - v - h3 * ar0 > ma) & (v_hi - v1 + h3 * ar1 > ma)
-                & (g0 + h3 * gp0 > mt) & (g1 - h3 * gp1 > mt)
-            )  # fmt: skip
-            if ok:
-                x0, x1, x2, x3 = n0, n1, n2, n3
-                a1, tf, s, rh, raw, v, f = a11, tf1, s1, n1 - u1, raw1, v1, f1
-            else:
-                c_event += 0
-                x0, x1, x2, x3, npc = _event_step(
-                    b, x0, x1, x2, x3, n0, n1, n2, n3, u0, u1, h, var, sk, sK, sF, dk, dC, dF,
-                    unilateral, z, T, Dd, D0, P0, D1, P1,
+            for j in range(W):
+                U1[j] = scale[bs[j]] * road[row[bs[j]], k + 1]
+            # every lane's exact step in its regime, the end's outputs, and whether the step
+            # stayed in the regime: the end inside, every boundary's Bézier control points
+            # above the margin
+            # every lane's exact step in its regime (loops of few arrays and a run-time trip
+            # count ``nw``, which LLVM vectorizes), the end's outputs, and whether the step
+            # stayed in the regime: the end inside, every boundary's Bézier control points
+            # above the margin
+            for j in range(nw):
+                x0, x1, x2, x3 = X[0, j], X[1, j], X[2, j], X[3, j]
+                u0, u1 = U0[j], U1[j]
+                XN[0, j] = (CUR[0, j] * x0 + CUR[1, j] * x1) + (CUR[2, j] * x2 + CUR[3, j] * x3) + (
+                    CUR[16, j] * u0 + CUR[20, j] * u1 + CUR[24, j])  # fmt: skip
+                XN[1, j] = (CUR[4, j] * x0 + CUR[5, j] * x1) + (CUR[6, j] * x2 + CUR[7, j] * x3) + (
+                    CUR[17, j] * u0 + CUR[21, j] * u1 + CUR[25, j])  # fmt: skip
+                XN[2, j] = (CUR[8, j] * x0 + CUR[9, j] * x1) + (CUR[10, j] * x2 + CUR[11, j] * x3) + (
+                    CUR[18, j] * u0 + CUR[22, j] * u1 + CUR[26, j])  # fmt: skip
+                XN[3, j] = (CUR[12, j] * x0 + CUR[13, j] * x1) + (CUR[14, j] * x2 + CUR[15, j] * x3) + (
+                    CUR[19, j] * u0 + CUR[23, j] * u1 + CUR[27, j])  # fmt: skip
+            for j in range(nw):
+                n1, n3 = XN[1, j], XN[3, j]
+                u1 = U1[j]
+                s1 = XN[0, j] - n1
+                v1 = XN[2, j] - n3
+                f1 = CUR[N_RC, j] * s1 + CUR[N_RC + 1, j] * v1 + CUR[N_RC + 2, j]
+                tf1 = CUR[N_RC + 3, j] * (u1 - n1) + CUR[N_RC + 4, j]
+                YN[0, j] = -f1 * V[0, j]
+                YN[1, j] = tf1
+                YN[2, j] = s1
+                YN[3, j] = n1 - u1
+                YN[4, j] = V[4, j] + V[3, j] * (u1 - n1)
+                YN[5, j] = v1
+                YN[6, j] = f1
+                YN[7, j] = -f1 * V[0, j] - (f1 + tf1) * V[1, j]
+                # the raw contact force's rate at the step's start and end
+                du = (u1 - U0[j]) * inv_h
+                YN[8, j] = V[3, j] * (du - X[3, j])
+                YN[9, j] = V[3, j] * (du - n3)
+            for j in range(nw):
+                s, v, raw = Y[2, j], Y[5, j], Y[4, j]
+                ar0, gr0 = Y[7, j], YN[8, j]
+                s1, v1, raw1 = YN[2, j], YN[5, j], YN[4, j]
+                ar1, gr1 = YN[7, j], YN[9, j]
+                mu = CUR[N_RC + 5, j]
+                s_lo, s_hi = CUR[N_RC + 6, j], CUR[N_RC + 7, j]
+                v_lo, v_hi = CUR[N_RC + 8, j], CUR[N_RC + 9, j]
+                ts, tfar = CUR[N_RC + 10, j], CUR[N_RC + 11, j]
+                ms = mu * (abs(v) + abs(v1))
+                ma = mu * (abs(ar0) + abs(ar1))
+                g0 = ts * raw + tfar
+                g1 = ts * raw1 + tfar
+                gp0 = ts * gr0
+                gp1 = ts * gr1
+                mt = mu * (abs(gp0) + abs(gp1))
+                ok = (
+                    (s1 > s_lo) & (s1 < s_hi) & (v1 > v_lo) & (v1 < v_hi) & (g1 > 0.0)
+                    & (s - s_lo + h3 * v > ms) & (s1 - s_lo - h3 * v1 > ms)
+                    & (s_hi - s - h3 * v > ms) & (s_hi - s1 + h3 * v1 > ms)
+                    & (v - v_lo + h3 * ar0 > ma) & (v1 - v_lo - h3 * ar1 > ma)
+                    & (v_hi - v - h3 * ar0 > ma) & (v_hi - v1 + h3 * ar1 > ma)
+                    & (g0 + h3 * gp0 > mt) & (g1 - h3 * gp1 > mt)
                 )  # fmt: skip
-                fresh = True
-                c_event += npc
-            u0 = u1
-        for q in range(3 * N_OUT):
-            red_f[b, q] = R[q]
-        for q in range(2 * N_OUT):
-            red_i[b, q] = I[q]
-        counts[b, 0] = c_air
-        counts[b, 1] = c_bump
-        counts[b, 2] = c_reb
-        if counts.shape[1] > 3:
-            counts[b, 3] = c_event
+                OK[j] = 1.0 if ok else 0.0
+            n_event = 0.0
+            for j in range(nw):
+                n_event += OK[j]
+            for q in range(4):
+                for j in range(nw):
+                    X[q, j] = XN[q, j] if OK[j] != 0.0 else X[q, j]
+            for q in range(8):
+                for j in range(nw):
+                    Y[q, j] = YN[q, j]
+            if n_event < nw:
+                for j in range(W):
+                    if OK[j] == 0.0:
+                        b = bs[j]
+                        CNT[3, j] += 1
+                        x0, x1, x2, x3 = _event_step(
+                            b, X[0, j], X[1, j], X[2, j], X[3, j], XN[0, j], XN[1, j],
+                            XN[2, j], XN[3, j], U0[j], U1[j], h, var, sk, sK, sF, dk, dC, dF,
+                            unilateral, z, T, Dd, D0, P0, D1, P1,
+                        )  # fmt: skip
+                        X[0, j], X[1, j], X[2, j], X[3, j] = x0, x1, x2, x3
+                        _enter(j, b, x0, x1, x2, x3, U1[j], nT, nD, var, sk, sK, sF, dk, dC,
+                               dF, unilateral, h, RC, have, CUR, Y, E, E2, z, T, Dd)  # fmt: skip
+            for j in range(W):
+                U0[j] = U1[j]
+        for j in range(nv):
+            b = b0 + j
+            for q in range(3 * N_OUT):
+                red_f[b, q] = R[q, j]
+            for q in range(2 * N_OUT):
+                red_i[b, q] = I[q, j]
+            for q in range(counts.shape[1]):
+                counts[b, q] = CNT[q, j]
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH)
@@ -503,6 +577,7 @@ def _event_step(  # type: ignore[no-untyped-def]
     iD = _segment(dkb, ndk, v)
     iT = 1 if (unilateral and raw <= 0.0) else 0
     y0, y1, y2, y3 = x0, x1, x2, x3
+    piece = 0
     for piece in range(MAX_PIECES):
         sigma = h - t
         if sigma <= 0.0:
@@ -572,4 +647,4 @@ def _event_step(  # type: ignore[no-untyped-def]
             iD += 1
         else:
             iT = 1 - iT
-    return y0, y1, y2, y3, piece + 1
+    return y0, y1, y2, y3

@@ -294,8 +294,8 @@ def _run_regimes(
 ) -> None:
     """:func:`._regime.regime_kernel` on ``n_parts`` contiguous variant ranges in threads (the
     kernel releases the GIL), the parts' envelopes merged into part 0 in batch order."""
-    B = pack[0].shape[0]
-    bounds = [(p * B) // n_parts for p in range(n_parts + 1)]
+    n_chunks = (pack[0].shape[0] + LANES - 1) // LANES
+    bounds = [(p * n_chunks) // n_parts for p in range(n_parts + 1)]
 
     def part(p: int) -> None:
         regime_kernel(
@@ -425,7 +425,7 @@ def simulate_nonlinear(
         raise ValueError("road_scale must be finite")
     n_threads = check_threads(threads)
     degressive = elements.damper is not None and elements.damper.kind == "degressive"
-    n_chunks = (B + LANES - 1) // LANES if degressive else B
+    n_chunks = (B + LANES - 1) // LANES
     n_parts = max(1, min(n_threads, n_chunks))
     histories = histories or element_forces
     # history rows: the requested outputs; with the element forces the relative velocity (the
