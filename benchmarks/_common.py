@@ -14,11 +14,14 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 
-def best_and_median(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
-    """Call ``fn`` ``repeats`` times; the best and the median wall time of one call [s]."""
+def best_and_median(
+    fn: Callable[[], object], repeats: int, clock: Callable[[], float] = time.perf_counter
+) -> tuple[float, float]:
+    """Call ``fn`` ``repeats`` times; the best and the median time of one call [s] by
+    ``clock`` (wall time; ``time.thread_time`` for the CPU time of a single-threaded call)."""
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return min(times), statistics.median(times)

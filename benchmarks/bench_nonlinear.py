@@ -20,6 +20,7 @@ The last line is ``nonlinear_sims_per_s_per_core=<float> ratio_vs_linear=<float>
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -106,24 +107,36 @@ def main() -> None:
         bump_stop=Stop(BUMP),
         rebound_stop=Stop(REBOUND),
     )
+    t0 = time.perf_counter()
     simulate_nonlinear(params, road[:50], DT, el, threads=1)  # compile outside the timing
+    print(f"first call (numba compile or cache load): {time.perf_counter() - t0:.1f} s")
     simulate(params, road[:50], DT, threads=1)
-    res = simulate_nonlinear(params, road, DT, el, threads=1)
+    stats: dict[str, NDArray[np.float64]] = {}
+    res = simulate_nonlinear(params, road, DT, el, threads=1, stats=stats)
     assert res.fractions is not None
     shares = {k: float(np.mean(v)) for k, v in res.fractions.items()}
     print(
         f"road class E at {V:g} m/s, {N_STEPS} steps; mean shares of the duration: "
         + ", ".join(f"{k} {v:.3f}" for k, v in shares.items())
+        + f"; intervals stepped in pieces (events) {float(np.mean(stats['event_fraction'])):.4f}"
     )
     assert all(v > 0.0 for v in shares.values()), "the road must engage every element"
-    best_nl, med_nl = best_and_median(
-        lambda: simulate_nonlinear(params, road, DT, el, threads=1), args.repeats
-    )
-    best_lin, med_lin = best_and_median(lambda: simulate(params, road, DT, threads=1), args.repeats)
-    nl = args.batch / best_nl
-    lin = args.batch / best_lin
-    print(f"nonlinear: B={args.batch} best {best_nl:.3f} s (median {med_nl:.3f} s): {nl:,.0f}/s")
-    print(f"linear:    B={args.batch} best {best_lin:.3f} s (median {med_lin:.3f} s): {lin:,.0f}/s")
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
+    timings = {}
+    for clock_name, clock in (("CPU", time.thread_time), ("wall", time.perf_counter)):
+        best_nl, med_nl = best_and_median(
+            lambda: simulate_nonlinear(params, road, DT, el, threads=1), args.repeats, clock
+        )
+        best_lin, med_lin = best_and_median(
+            lambda: simulate(params, road, DT, threads=1), args.repeats, clock
+        )
+        timings[clock_name] = (args.batch / best_nl, args.batch / best_lin)
+        for name, best, med in (("nonlinear", best_nl, med_nl), ("linear", best_lin, med_lin)):
+            print(
+                f"{name:9s} ({clock_name} time): B={args.batch} best {best:.3f} s "
+                f"(median {med:.3f} s): {args.batch / best:,.0f}/s"
+            )
+    nl, lin = timings["CPU"]
     t0 = time.perf_counter()
     for b in range(args.naive):
         peak = naive_one(float(params.m1[b]), float(params.k2[b]), road)

@@ -54,10 +54,10 @@ N_RC: Final[int] = 28
 N_INFO: Final[int] = 13
 #: Outputs, in the order of :data:`app.engine.nonlinear._simulate.OUTPUTS`.
 N_OUT: Final[int] = 5
-#: Rows of the lane outputs ``Y``: acceleration, tire force, working space, road holding, raw
-#: contact force, relative velocity, suspension force, relative acceleration (then, in ``YN``
-#: only, the raw contact force's rate at the step's start and end).
-NY: Final[int] = 10
+#: Rows of the lane outputs ``Y``: acceleration, tire force, working space, road holding,
+#: contact force, relative velocity, suspension force, relative acceleration, the raw contact
+#: force (before the tire's clip).
+NY: Final[int] = 9
 #: Most pieces of one event step (beyond, the rest of the interval is one piece).
 MAX_PIECES: Final[int] = 64
 _FASTMATH = {"contract"}
@@ -290,30 +290,153 @@ def _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u):  # type: 
     return (iS * nD + iD) * nT + iT
 
 
+# The lane buffer ``L``: one flat array of rows of LANES values (row ``r`` of lane ``j`` at
+# ``r * LANES + j``), so that LLVM sees the rows' constant distances, proves the lane loops
+# free of aliasing and vectorizes them. Its rows:
+_X = 0  # the state (4)
+_XN = 4  # the exact step's end state (4)
+_Y = 8  # the outputs at the sample (NY)
+_OK = 8 + NY  # 1.0 where the step stayed in its regime
+_U0 = _OK + 1  # the road height at the sample
+_U1 = _OK + 2  # the road height at the next sample
+_V = _OK + 3  # var (7)
+_CUR = _V + 7  # the lane's regime: its RC row (N_RC + N_INFO)
+_R = _CUR + N_RC + N_INFO  # max, min, sum of squares of the outputs (3 N_OUT)
+_I = _R + 3 * N_OUT  # first sample of the max and min (2 N_OUT), as floats
+_CNT = _I + 2 * N_OUT  # airborne, bump, rebound, event counts (4), as floats
+N_ROWS: Final[int] = _CNT + 4
+
+
 @njit(cache=True, nogil=True, fastmath=_FASTMATH)
-def _enter(j, b, x0, x1, x2, x3, u, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, RC, have, CUR, Y, E, E2, z, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _enter(j, b, x0, x1, x2, x3, u, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, RC, have, L, E, E2, z, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Lane ``j`` (variant ``b``) at a state found otherwise than by its regime's exact step:
-    its regime (coefficients computed on first use into ``RC[j]``) copied into ``CUR[:, j]``,
-    its outputs at the sample into ``Y[:, j]`` (acceleration, tire force, working space, road
-    holding, the raw contact force, relative velocity, suspension force)."""
+    the state, its regime (coefficients computed on first use into ``RC[j]``) copied into the
+    lane's ``_CUR`` rows, its outputs at the sample into its ``_Y`` rows (:data:`NY`)."""
+    W = LANES
     r = _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u)
     if not have[j, r]:
         _regime_info(r, b, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, RC[j, r],
                      E, E2, z, T, D)  # fmt: skip
         have[j, r] = True
     for q in range(N_RC + N_INFO):
-        CUR[q, j] = RC[j, r, q]
+        L[(_CUR + q) * W + j] = RC[j, r, q]
     s = x0 - x1
     v = x2 - x3
-    f = CUR[N_RC, j] * s + CUR[N_RC + 1, j] * v + CUR[N_RC + 2, j]
-    Y[0, j] = -f * var[b, 0]
-    Y[1, j] = CUR[N_RC + 3, j] * (u - x1) + CUR[N_RC + 4, j]
-    Y[2, j] = s
-    Y[3, j] = x1 - u
-    Y[4, j] = var[b, 4] + var[b, 3] * (u - x1)
-    Y[5, j] = v
-    Y[6, j] = f
-    Y[7, j] = Y[0, j] - (f + Y[1, j]) * var[b, 1]
+    f = RC[j, r, N_RC] * s + RC[j, r, N_RC + 1] * v + RC[j, r, N_RC + 2]
+    tf = RC[j, r, N_RC + 3] * (u - x1) + RC[j, r, N_RC + 4]
+    a1 = -f * var[b, 0]
+    L[(_X + 0) * W + j] = x0
+    L[(_X + 1) * W + j] = x1
+    L[(_X + 2) * W + j] = x2
+    L[(_X + 3) * W + j] = x3
+    L[(_Y + 0) * W + j] = a1
+    L[(_Y + 1) * W + j] = tf
+    L[(_Y + 2) * W + j] = s
+    L[(_Y + 3) * W + j] = x1 - u
+    L[(_Y + 4) * W + j] = var[b, 4] + tf
+    L[(_Y + 5) * W + j] = v
+    L[(_Y + 6) * W + j] = f
+    L[(_Y + 7) * W + j] = a1 - (f + tf) * var[b, 1]
+    L[(_Y + 8) * W + j] = var[b, 4] + var[b, 3] * (u - x1)
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _lane_step(L, nw, inv_h, h3):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Every lane's exact step in its regime, the end's outputs (in place of the start's: an
+    event lane's are rewritten by :func:`_enter`), and whether the step stayed in the regime
+    (``_OK``): the end inside, every boundary's Bézier control points above the margin (module
+    docstring). Loops over ``nw`` (= LANES, a run-time value so that LLVM vectorizes them
+    rather than unrolls)."""
+    W = LANES
+    for j in range(nw):
+        x0, x1 = L[_X * W + j], L[(_X + 1) * W + j]
+        x2, x3 = L[(_X + 2) * W + j], L[(_X + 3) * W + j]
+        u0, u1 = L[_U0 * W + j], L[_U1 * W + j]
+        c = _CUR * W + j
+        n0 = (L[c] * x0 + L[c + W] * x1) + (L[c + 2 * W] * x2 + L[c + 3 * W] * x3) + (
+            L[c + 16 * W] * u0 + L[c + 20 * W] * u1 + L[c + 24 * W])  # fmt: skip
+        n1 = (L[c + 4 * W] * x0 + L[c + 5 * W] * x1) + (L[c + 6 * W] * x2 + L[c + 7 * W] * x3) + (
+            L[c + 17 * W] * u0 + L[c + 21 * W] * u1 + L[c + 25 * W])  # fmt: skip
+        n2 = (L[c + 8 * W] * x0 + L[c + 9 * W] * x1) + (L[c + 10 * W] * x2 + L[c + 11 * W] * x3) + (
+            L[c + 18 * W] * u0 + L[c + 22 * W] * u1 + L[c + 26 * W])  # fmt: skip
+        n3 = (L[c + 12 * W] * x0 + L[c + 13 * W] * x1) + (L[c + 14 * W] * x2 + L[c + 15 * W] * x3) + (
+            L[c + 19 * W] * u0 + L[c + 23 * W] * u1 + L[c + 27 * W])  # fmt: skip
+        L[_XN * W + j] = n0
+        L[(_XN + 1) * W + j] = n1
+        L[(_XN + 2) * W + j] = n2
+        L[(_XN + 3) * W + j] = n3
+        im1, im2 = L[_V * W + j], L[(_V + 1) * W + j]
+        k2, Wt = L[(_V + 3) * W + j], L[(_V + 4) * W + j]
+        ci = (_CUR + N_RC) * W + j
+        s1 = n0 - n1
+        v1 = n2 - n3
+        f1 = L[ci] * s1 + L[ci + W] * v1 + L[ci + 2 * W]
+        tf1 = L[ci + 3 * W] * (u1 - n1) + L[ci + 4 * W]
+        a11 = -f1 * im1
+        raw1 = Wt + k2 * (u1 - n1)
+        du = (u1 - u0) * inv_h
+        ar1 = a11 - (f1 + tf1) * im2
+        y = _Y * W + j
+        s, v, raw, ar0 = L[y + 2 * W], L[y + 5 * W], L[y + 8 * W], L[y + 7 * W]
+        L[y] = a11
+        L[y + W] = tf1
+        L[y + 2 * W] = s1
+        L[y + 3 * W] = n1 - u1
+        L[y + 4 * W] = Wt + tf1
+        L[y + 5 * W] = v1
+        L[y + 6 * W] = f1
+        L[y + 7 * W] = ar1
+        L[y + 8 * W] = raw1
+        # the boundaries: stop knots (rate v), damper knots (rate ar), the tire (rate gr)
+        gr0 = k2 * (du - x3)
+        gr1 = k2 * (du - n3)
+        mu = L[ci + 5 * W]
+        s_lo, s_hi = L[ci + 6 * W], L[ci + 7 * W]
+        v_lo, v_hi = L[ci + 8 * W], L[ci + 9 * W]
+        ts, tfar = L[ci + 10 * W], L[ci + 11 * W]
+        ms = mu * (abs(v) + abs(v1))
+        ma = mu * (abs(ar0) + abs(ar1))
+        g0 = ts * raw + tfar
+        g1 = ts * raw1 + tfar
+        gp0 = ts * gr0
+        gp1 = ts * gr1
+        mt = mu * (abs(gp0) + abs(gp1))
+        ok = (
+            (s1 > s_lo) & (s1 < s_hi) & (v1 > v_lo) & (v1 < v_hi) & (g1 > 0.0)
+            & (s - s_lo + h3 * v > ms) & (s1 - s_lo - h3 * v1 > ms)
+            & (s_hi - s - h3 * v > ms) & (s_hi - s1 + h3 * v1 > ms)
+            & (v - v_lo + h3 * ar0 > ma) & (v1 - v_lo - h3 * ar1 > ma)
+            & (v_hi - v - h3 * ar0 > ma) & (v_hi - v1 + h3 * ar1 > ma)
+            & (g0 + h3 * gp0 > mt) & (g1 - h3 * gp1 > mt)
+        )  # fmt: skip
+        L[_OK * W + j] = 1.0 if ok else 0.0
+    for q in range(4):
+        for j in range(nw):
+            o = L[_OK * W + j] != 0.0
+            L[(_X + q) * W + j] = L[(_XN + q) * W + j] if o else L[(_X + q) * W + j]
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _lane_reduce(L, nw, k):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Fold every lane's outputs at sample ``k`` into its extremes, first indices, sums of
+    squares and counts (loops as :func:`_lane_step`'s)."""
+    W = LANES
+    kf = float(k)
+    for q in range(N_OUT):
+        for j in range(nw):
+            y = L[(_Y + q) * W + j]
+            m = L[(_R + q) * W + j]
+            L[(_I + q) * W + j] = kf if y > m else L[(_I + q) * W + j]
+            L[(_R + q) * W + j] = max(m, y)
+            m = L[(_R + N_OUT + q) * W + j]
+            L[(_I + N_OUT + q) * W + j] = kf if y < m else L[(_I + N_OUT + q) * W + j]
+            L[(_R + N_OUT + q) * W + j] = min(m, y)
+            L[(_R + 2 * N_OUT + q) * W + j] += y * y
+    for j in range(nw):
+        L[_CNT * W + j] += 1.0 if L[(_Y + 8) * W + j] < 0.0 else 0.0
+        s = L[(_Y + 2) * W + j]
+        L[(_CNT + 1) * W + j] += 1.0 if s < L[(_V + 5) * W + j] else 0.0
+        L[(_CNT + 2) * W + j] += 1.0 if s > L[(_V + 6) * W + j] else 0.0
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH)
@@ -352,10 +475,11 @@ def regime_kernel(  # type: ignore[no-untyped-def]
     histories ``hist`` with slots ``hist_slot``), the envelopes ``env_f`` / ``env_i`` (10, N) of
     these variants only (the first variant attaining each).
 
-    The exact steps of all lanes are one vector loop (each lane's current regime coefficients
-    in ``CUR``); the lanes whose step left its regime then take their event step one by one."""
+    The exact steps of all lanes are vector loops (:func:`_lane_step`); the lanes whose step
+    left its regime then take their event step one by one (a lane past the batch's end repeats
+    the last variant, its results unused)."""
     W = LANES
-    nw = min(LANES, road.shape[0] * LANES)  # = LANES, as a run-time value (see below)
+    nw = min(LANES, road.shape[0] * LANES)  # = LANES, as a run-time value
     B = var.shape[0]
     N = road.shape[1]
     nD = dk.shape[1] + 1
@@ -371,22 +495,10 @@ def regime_kernel(  # type: ignore[no-untyped-def]
                 env_f[N_OUT + q, k] = np.inf
                 env_i[q, k] = -1
                 env_i[N_OUT + q, k] = -1
-    NQ = N_RC + N_INFO
-    RC = np.empty((W, n_reg, NQ))
+    RC = np.empty((W, n_reg, N_RC + N_INFO))
     have = np.zeros((W, n_reg), dtype=np.bool_)
-    CUR = np.empty((NQ, W))
-    V = np.empty((7, W))
-    X = np.empty((4, W))
-    XN = np.empty((4, W))
-    Y = np.empty((NY, W))
-    YN = np.empty((NY, W))
-    OK = np.empty(W)
-    U0 = np.empty(W)
-    U1 = np.empty(W)
+    L = np.zeros(N_ROWS * W)
     bs = np.empty(W, dtype=np.int64)
-    R = np.empty((3 * N_OUT, W))
-    I = np.empty((2 * N_OUT, W), dtype=np.int64)  # noqa: E741
-    CNT = np.empty((4, W), dtype=np.int64)
     E = np.empty((7, 7))
     E2 = np.empty((7, 7))
     z = np.empty(7)
@@ -403,51 +515,33 @@ def regime_kernel(  # type: ignore[no-untyped-def]
             b = b0 + min(j, nv - 1)
             bs[j] = b
             for q in range(7):
-                V[q, j] = var[b, q]
+                L[(_V + q) * W + j] = var[b, q]
             for r in range(n_reg):
                 have[j, r] = False
             u0 = scale[b] * road[row[b], 0]
-            U0[j] = u0
-            X[0, j] = u0
-            X[1, j] = u0
-            X[2, j] = 0.0
-            X[3, j] = 0.0
+            L[_U0 * W + j] = u0
             for q in range(N_OUT):
-                R[q, j] = -np.inf
-                R[N_OUT + q, j] = np.inf
-                R[2 * N_OUT + q, j] = 0.0
+                L[(_R + q) * W + j] = -np.inf
+                L[(_R + N_OUT + q) * W + j] = np.inf
+                L[(_R + 2 * N_OUT + q) * W + j] = 0.0
             for q in range(2 * N_OUT):
-                I[q, j] = 0
+                L[(_I + q) * W + j] = 0.0
             for q in range(4):
-                CNT[q, j] = 0
+                L[(_CNT + q) * W + j] = 0.0
             _enter(j, b, u0, u0, 0.0, 0.0, u0, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral,
-                   h, RC, have, CUR, Y, E, E2, z, T, Dd)  # fmt: skip
+                   h, RC, have, L, E, E2, z, T, Dd)  # fmt: skip
         for k in range(N):
-            # the outputs at the sample
-            for j in range(W):
-                for q in range(N_OUT):
-                    y = Y[q, j] if q != 4 else V[4, j] + Y[1, j]
-                    m = R[q, j]
-                    I[q, j] = k if y > m else I[q, j]
-                    R[q, j] = max(m, y)
-                    m = R[N_OUT + q, j]
-                    I[N_OUT + q, j] = k if y < m else I[N_OUT + q, j]
-                    R[N_OUT + q, j] = min(m, y)
-                    R[2 * N_OUT + q, j] += y * y
-                CNT[0, j] += 1 if Y[4, j] < 0.0 else 0
-                CNT[1, j] += 1 if Y[2, j] < V[5, j] else 0
-                CNT[2, j] += 1 if Y[2, j] > V[6, j] else 0
+            _lane_reduce(L, nw, k)
             if do_hist:
                 for o in range(N_OUT + 1):
                     sl = hist_slot[o]
                     if sl >= 0:
                         for j in range(nv):
-                            y = Y[o, j] if o != 4 else V[4, j] + Y[1, j]
-                            hist[sl, b0 + j, k] = y
+                            hist[sl, b0 + j, k] = L[(_Y + o) * W + j]
             if do_env:
                 for o in range(N_OUT):
                     for j in range(nv):
-                        y = Y[o, j] if o != 4 else V[4, j] + Y[1, j]
+                        y = L[(_Y + o) * W + j]
                         if y > env_f[o, k]:
                             env_f[o, k] = y
                             env_i[o, k] = b0 + j
@@ -457,101 +551,31 @@ def regime_kernel(  # type: ignore[no-untyped-def]
             if k == N - 1:
                 break
             for j in range(W):
-                U1[j] = scale[bs[j]] * road[row[bs[j]], k + 1]
-            # every lane's exact step in its regime, the end's outputs, and whether the step
-            # stayed in the regime: the end inside, every boundary's Bézier control points
-            # above the margin
-            # every lane's exact step in its regime (loops of few arrays and a run-time trip
-            # count ``nw``, which LLVM vectorizes), the end's outputs, and whether the step
-            # stayed in the regime: the end inside, every boundary's Bézier control points
-            # above the margin
-            for j in range(nw):
-                x0, x1, x2, x3 = X[0, j], X[1, j], X[2, j], X[3, j]
-                u0, u1 = U0[j], U1[j]
-                XN[0, j] = (CUR[0, j] * x0 + CUR[1, j] * x1) + (CUR[2, j] * x2 + CUR[3, j] * x3) + (
-                    CUR[16, j] * u0 + CUR[20, j] * u1 + CUR[24, j])  # fmt: skip
-                XN[1, j] = (CUR[4, j] * x0 + CUR[5, j] * x1) + (CUR[6, j] * x2 + CUR[7, j] * x3) + (
-                    CUR[17, j] * u0 + CUR[21, j] * u1 + CUR[25, j])  # fmt: skip
-                XN[2, j] = (CUR[8, j] * x0 + CUR[9, j] * x1) + (CUR[10, j] * x2 + CUR[11, j] * x3) + (
-                    CUR[18, j] * u0 + CUR[22, j] * u1 + CUR[26, j])  # fmt: skip
-                XN[3, j] = (CUR[12, j] * x0 + CUR[13, j] * x1) + (CUR[14, j] * x2 + CUR[15, j] * x3) + (
-                    CUR[19, j] * u0 + CUR[23, j] * u1 + CUR[27, j])  # fmt: skip
-            for j in range(nw):
-                n1, n3 = XN[1, j], XN[3, j]
-                u1 = U1[j]
-                s1 = XN[0, j] - n1
-                v1 = XN[2, j] - n3
-                f1 = CUR[N_RC, j] * s1 + CUR[N_RC + 1, j] * v1 + CUR[N_RC + 2, j]
-                tf1 = CUR[N_RC + 3, j] * (u1 - n1) + CUR[N_RC + 4, j]
-                YN[0, j] = -f1 * V[0, j]
-                YN[1, j] = tf1
-                YN[2, j] = s1
-                YN[3, j] = n1 - u1
-                YN[4, j] = V[4, j] + V[3, j] * (u1 - n1)
-                YN[5, j] = v1
-                YN[6, j] = f1
-                YN[7, j] = -f1 * V[0, j] - (f1 + tf1) * V[1, j]
-                # the raw contact force's rate at the step's start and end
-                du = (u1 - U0[j]) * inv_h
-                YN[8, j] = V[3, j] * (du - X[3, j])
-                YN[9, j] = V[3, j] * (du - n3)
-            for j in range(nw):
-                s, v, raw = Y[2, j], Y[5, j], Y[4, j]
-                ar0, gr0 = Y[7, j], YN[8, j]
-                s1, v1, raw1 = YN[2, j], YN[5, j], YN[4, j]
-                ar1, gr1 = YN[7, j], YN[9, j]
-                mu = CUR[N_RC + 5, j]
-                s_lo, s_hi = CUR[N_RC + 6, j], CUR[N_RC + 7, j]
-                v_lo, v_hi = CUR[N_RC + 8, j], CUR[N_RC + 9, j]
-                ts, tfar = CUR[N_RC + 10, j], CUR[N_RC + 11, j]
-                ms = mu * (abs(v) + abs(v1))
-                ma = mu * (abs(ar0) + abs(ar1))
-                g0 = ts * raw + tfar
-                g1 = ts * raw1 + tfar
-                gp0 = ts * gr0
-                gp1 = ts * gr1
-                mt = mu * (abs(gp0) + abs(gp1))
-                ok = (
-                    (s1 > s_lo) & (s1 < s_hi) & (v1 > v_lo) & (v1 < v_hi) & (g1 > 0.0)
-                    & (s - s_lo + h3 * v > ms) & (s1 - s_lo - h3 * v1 > ms)
-                    & (s_hi - s - h3 * v > ms) & (s_hi - s1 + h3 * v1 > ms)
-                    & (v - v_lo + h3 * ar0 > ma) & (v1 - v_lo - h3 * ar1 > ma)
-                    & (v_hi - v - h3 * ar0 > ma) & (v_hi - v1 + h3 * ar1 > ma)
-                    & (g0 + h3 * gp0 > mt) & (g1 - h3 * gp1 > mt)
-                )  # fmt: skip
-                OK[j] = 1.0 if ok else 0.0
-            n_event = 0.0
-            for j in range(nw):
-                n_event += OK[j]
-            for q in range(4):
-                for j in range(nw):
-                    X[q, j] = XN[q, j] if OK[j] != 0.0 else X[q, j]
-            for q in range(8):
-                for j in range(nw):
-                    Y[q, j] = YN[q, j]
-            if n_event < nw:
-                for j in range(W):
-                    if OK[j] == 0.0:
-                        b = bs[j]
-                        CNT[3, j] += 1
-                        x0, x1, x2, x3 = _event_step(
-                            b, X[0, j], X[1, j], X[2, j], X[3, j], XN[0, j], XN[1, j],
-                            XN[2, j], XN[3, j], U0[j], U1[j], h, var, sk, sK, sF, dk, dC, dF,
-                            unilateral, z, T, Dd, D0, P0, D1, P1,
-                        )  # fmt: skip
-                        X[0, j], X[1, j], X[2, j], X[3, j] = x0, x1, x2, x3
-                        _enter(j, b, x0, x1, x2, x3, U1[j], nT, nD, var, sk, sK, sF, dk, dC,
-                               dF, unilateral, h, RC, have, CUR, Y, E, E2, z, T, Dd)  # fmt: skip
+                L[_U1 * W + j] = scale[bs[j]] * road[row[bs[j]], k + 1]
+            _lane_step(L, nw, inv_h, h3)
             for j in range(W):
-                U0[j] = U1[j]
+                if L[_OK * W + j] == 0.0:
+                    b = bs[j]
+                    L[(_CNT + 3) * W + j] += 1.0
+                    x0, x1, x2, x3 = _event_step(
+                        b, L[_X * W + j], L[(_X + 1) * W + j], L[(_X + 2) * W + j],
+                        L[(_X + 3) * W + j], L[_XN * W + j], L[(_XN + 1) * W + j],
+                        L[(_XN + 2) * W + j], L[(_XN + 3) * W + j], L[_U0 * W + j],
+                        L[_U1 * W + j], h, var, sk, sK, sF, dk, dC, dF, unilateral, z, T, Dd,
+                        D0, P0, D1, P1,
+                    )  # fmt: skip
+                    _enter(j, b, x0, x1, x2, x3, L[_U1 * W + j], nT, nD, var, sk, sK, sF, dk,
+                           dC, dF, unilateral, h, RC, have, L, E, E2, z, T, Dd)  # fmt: skip
+            for j in range(W):
+                L[_U0 * W + j] = L[_U1 * W + j]
         for j in range(nv):
             b = b0 + j
             for q in range(3 * N_OUT):
-                red_f[b, q] = R[q, j]
+                red_f[b, q] = L[(_R + q) * W + j]
             for q in range(2 * N_OUT):
-                red_i[b, q] = I[q, j]
+                red_i[b, q] = int(L[(_I + q) * W + j])
             for q in range(counts.shape[1]):
-                counts[b, q] = CNT[q, j]
+                counts[b, q] = int(L[(_CNT + q) * W + j])
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH)

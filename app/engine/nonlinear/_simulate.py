@@ -71,7 +71,6 @@ DEFAULT_THETA: Final[float] = 0.1
 _COLLINEAR: Final[float] = 1.0e-9
 
 
-LAST_EVENT_SHARE = None
 NonlinearResult = SimulationResult
 """The nonlinear simulator's result: a :class:`~app.engine.simulate.SimulationResult` whose
 ``fractions`` hold, per name of :data:`FRACTIONS`, the share ``(B,)`` of the ``N`` samples in
@@ -372,6 +371,7 @@ def simulate_nonlinear(
     threads: int | None = None,
     theta: float = DEFAULT_THETA,
     element_forces: bool = False,
+    stats: dict[str, NDArray[np.float64]] | None = None,
 ) -> NonlinearResult:
     """Simulate ``B`` quarter cars with nonlinear elements on sampled roads (fused reductions).
 
@@ -393,6 +393,9 @@ def simulate_nonlinear(
     ``histories``) adds the histories :data:`ELEMENT_FORCES` [N] at the samples: the damper's
     force ``F_d(v)`` (rebound positive) and each stop's force (>= 0, zero without the stop).
     Results do not depend on ``threads`` (bitwise) nor on the other variants of the batch.
+    ``stats``, if given, receives ``event_fraction`` ``(B,)``: the share of the sample intervals
+    that were not one exact step of a regime (:mod:`._regime`; 1 for the degressive damper,
+    whose every interval is RK4-substepped by :mod:`._kernel`).
     """
     if not isinstance(params, QuarterCarParams):
         raise ValueError(f"params must be a QuarterCarParams, got {type(params).__name__}")
@@ -472,8 +475,10 @@ def simulate_nonlinear(
             road_arr, dt, n_parts, bool(envelope), bool(histories), hist_slot, red_f, red_i,
             counts, env_f, env_i, hist,
         )  # fmt: skip
-    global LAST_EVENT_SHARE
-    LAST_EVENT_SHARE = counts[:, 3] / max(N - 1, 1) if counts.shape[1] > 3 else None
+    if stats is not None:
+        stats["event_fraction"] = (
+            counts[:, 3] / max(N - 1, 1) if counts.shape[1] > 3 else np.ones(B)
+        )
     at = {name: OUTPUTS.index(name) for name in names}
     hists = {n: hist[s] for s, n in enumerate(names)} if histories else None
     if element_forces and hists is not None:
