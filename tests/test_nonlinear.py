@@ -323,6 +323,88 @@ def test_batch_independence_and_envelope() -> None:
         np.testing.assert_array_equal(one.histories[name][0], full.histories[name][b])  # type: ignore[index]
 
 
+def test_piecewise_linear_batch_independence_and_envelope() -> None:
+    """The piecewise-linear elements' kernel (exact steps per regime, lanes in chunks of
+    LANES): a variant's result does not depend on its batch, its lane nor the thread count;
+    the envelope is the per-sample extreme of the histories, with the lowest variant attaining
+    it; the counts are those of the histories."""
+    B, N = 45, 1500
+    p = paper_batch(B, seed=7)
+    road = rough_road(N, seed=8)
+    cb = np.linspace(0.012, 0.04, B)
+    el = Elements(
+        tire="unilateral",
+        damper=Damper.bilinear(np.linspace(1000.0, 3000.0, B), 4000.0),
+        bump_stop=Stop(cb),
+        rebound_stop=Stop(0.025),
+    )
+    full = simulate_nonlinear(p, road, DT, el, histories=True, envelope=True, threads=1)
+    two = simulate_nonlinear(p, road, DT, el, histories=True, envelope=True, threads=2)
+    assert full.fractions is not None and two.fractions is not None
+    for name in OUTPUTS:
+        np.testing.assert_array_equal(full.histories[name], two.histories[name])  # type: ignore[index]
+        np.testing.assert_array_equal(full.envelope_max[name], two.envelope_max[name])  # type: ignore[index]
+        np.testing.assert_array_equal(full.envelope_argmin[name], two.envelope_argmin[name])  # type: ignore[index]
+        h = full.histories[name]  # type: ignore[index]
+        np.testing.assert_array_equal(full.envelope_max[name], h.max(axis=0))  # type: ignore[index]
+        np.testing.assert_array_equal(full.envelope_min[name], h.min(axis=0))  # type: ignore[index]
+        np.testing.assert_array_equal(full.envelope_argmax[name], h.argmax(axis=0))  # type: ignore[index]
+        np.testing.assert_array_equal(full.envelope_argmin[name], h.argmin(axis=0))  # type: ignore[index]
+        np.testing.assert_array_equal(full.maximum[name], h.max(axis=1))
+        np.testing.assert_array_equal(full.argmax_time[name], h.argmax(axis=1))
+        np.testing.assert_array_equal(full.argmin_time[name], h.argmin(axis=1))
+        dyn = full.histories["tire_force"] if name == "contact_force" else h  # type: ignore[index]
+        np.testing.assert_allclose(full.rms[name], np.sqrt(np.mean(dyn**2, axis=1)), rtol=1e-12)
+    ws = full.histories["working_space"]  # type: ignore[index]
+    np.testing.assert_array_equal(full.fractions["bump_stop"], np.mean(-ws > cb[:, None], axis=1))
+    np.testing.assert_array_equal(full.fractions["rebound_stop"], np.mean(ws > 0.025, axis=1))
+    for f in full.fractions:
+        np.testing.assert_array_equal(full.fractions[f], two.fractions[f])
+    for b in (0, 31, 32, 44):
+        one = simulate_nonlinear(
+            QuarterCarParams.from_values(
+                m1=p.m1[b : b + 1], m2=M2, k1=K1, c1=C1, k2=p.k2[b : b + 1]
+            ),
+            road,
+            DT,
+            Elements(
+                tire="unilateral",
+                damper=Damper.bilinear(el.damper.compression[b : b + 1], 4000.0),  # type: ignore[union-attr]
+                bump_stop=Stop(cb[b : b + 1]),
+                rebound_stop=Stop(0.025),
+            ),
+            histories=True,
+        )
+        for name in OUTPUTS:
+            np.testing.assert_array_equal(one.histories[name][0], full.histories[name][b])  # type: ignore[index]
+
+
+def test_event_fraction() -> None:
+    """``stats['event_fraction']``: the share of the intervals not taken as one exact step of a
+    regime: none with every element out of reach, a few percent on a road that lifts the wheel
+    and hits the stops (each a crossing of a boundary), every one for the degressive damper."""
+    road = rough_road(N_REF)
+    stats: dict[str, NDArray[np.float64]] = {}
+    far = Stop(10.0)
+    quiet = Elements(
+        tire="unilateral", damper=Damper.bilinear(C1, C1), bump_stop=far, rebound_stop=far
+    )
+    simulate_nonlinear(params(), 0.2 * road, DT, quiet, stats=stats)
+    assert stats["event_fraction"][0] == 0.0
+    res = simulate_nonlinear(params(), road, DT, CASES["all"][0], stats=stats, histories=True)
+    share = float(stats["event_fraction"][0])
+    # at least one event per change of regime seen at the samples, and not many more
+    h = res.histories
+    assert h is not None
+    ws, cf = h["working_space"][0], h["contact_force"][0]
+    regime = np.stack([ws < -0.02, ws > 0.03, cf <= 0.0], axis=1)
+    changes = float(np.mean(np.any(regime[1:] != regime[:-1], axis=1)))
+    assert changes > 0.005
+    assert changes <= share <= 0.2
+    simulate_nonlinear(params(), road, DT, CASES["degressive"][0], stats=stats)
+    assert stats["event_fraction"][0] == 1.0
+
+
 @pytest.mark.parametrize(
     "build, field",
     [

@@ -62,6 +62,8 @@ NY: Final[int] = 9
 MAX_PIECES: Final[int] = 64
 _FASTMATH = {"contract"}
 _FAR = 1.0e30
+#: ``1/n`` (a constant of the compiled code: no division in the Taylor loops).
+_INV = np.array([0.0] + [1.0 / n for n in range(1, 41)])
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH)
@@ -91,7 +93,7 @@ def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma, T, D):  # type: ignore[n
     bound = hr
     while bound > 1.1e-16 and n_terms < 40:
         n_terms += 1
-        bound *= hr / n_terms
+        bound *= hr * _INV[n_terms]
     y0, y1, y2, y3, u, du, one = z[0], z[1], z[2], z[3], z[4], z[5], z[6]
     for _ in range(m):
         # the first two terms carry the road and the constants; the others only the state
@@ -103,7 +105,7 @@ def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma, T, D):  # type: ignore[n
         tu = hs * du
         s0, s1, s2, s3 = y0 + t0, y1 + t1, y2 + t2, y3 + t3
         for n in range(2, n_terms + 1):
-            c = hs / n
+            c = hs * _INV[n]
             f = K * (t0 - t1) + C * (t2 - t3)
             a3 = (f + k2t * (tu - t1)) * (c * im2)
             tu = 0.0
@@ -187,8 +189,8 @@ def _first_root(d0, p0, d1, p1, h):  # type: ignore[no-untyped-def]  # pragma: n
     """The first ``t`` in ``[0, 1]`` (fraction of ``h``) where the cubic Hermite interpolant of
     values ``d0 >= 0, d1`` and slopes ``p0, p1`` reaches 0, 2.0 if it stays above: its monotone
     pieces between the roots of its derivative, the first that ends at or below 0 searched by
-    regula falsi (Illinois) to 1e-14 of its scale (a root's error enters the result at second order: the
-    element forces are continuous)."""
+    regula falsi (Illinois) to 1e-14 of its scale (a root's error enters the result at second
+    order: the element forces are continuous)."""
     c3 = 2.0 * (d0 - d1) + h * (p0 + p1)
     c2 = 3.0 * (d1 - d0) - h * (2.0 * p0 + p1)
     c1 = h * p0
@@ -308,7 +310,34 @@ N_ROWS: Final[int] = _CNT + 4
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH)
-def _enter(j, b, x0, x1, x2, x3, u, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, RC, have, L, E, E2, z, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _enter(  # type: ignore[no-untyped-def]
+    j,
+    b,
+    x0,
+    x1,
+    x2,
+    x3,
+    u,
+    nT,
+    nD,
+    var,
+    sk,
+    sK,
+    sF,
+    dk,
+    dC,
+    dF,
+    unilateral,
+    h,
+    RC,
+    have,
+    L,
+    E,
+    E2,
+    z,
+    T,
+    D,
+):  # pragma: no cover - compiled
     """Lane ``j`` (variant ``b``) at a state found otherwise than by its regime's exact step:
     the state, its regime (coefficients computed on first use into ``RC[j]``) copied into the
     lane's ``_CUR`` rows, its outputs at the sample into its ``_Y`` rows (:data:`NY`)."""
@@ -353,14 +382,15 @@ def _lane_step(L, nw, inv_h, h3):  # type: ignore[no-untyped-def]  # pragma: no 
         x2, x3 = L[(_X + 2) * W + j], L[(_X + 3) * W + j]
         u0, u1 = L[_U0 * W + j], L[_U1 * W + j]
         c = _CUR * W + j
-        n0 = (L[c] * x0 + L[c + W] * x1) + (L[c + 2 * W] * x2 + L[c + 3 * W] * x3) + (
-            L[c + 16 * W] * u0 + L[c + 20 * W] * u1 + L[c + 24 * W])  # fmt: skip
-        n1 = (L[c + 4 * W] * x0 + L[c + 5 * W] * x1) + (L[c + 6 * W] * x2 + L[c + 7 * W] * x3) + (
-            L[c + 17 * W] * u0 + L[c + 21 * W] * u1 + L[c + 25 * W])  # fmt: skip
-        n2 = (L[c + 8 * W] * x0 + L[c + 9 * W] * x1) + (L[c + 10 * W] * x2 + L[c + 11 * W] * x3) + (
-            L[c + 18 * W] * u0 + L[c + 22 * W] * u1 + L[c + 26 * W])  # fmt: skip
-        n3 = (L[c + 12 * W] * x0 + L[c + 13 * W] * x1) + (L[c + 14 * W] * x2 + L[c + 15 * W] * x3) + (
-            L[c + 19 * W] * u0 + L[c + 23 * W] * u1 + L[c + 27 * W])  # fmt: skip
+        # the rows of Φ (CUR rows 0-15), γ0 (16-19), γ1 (20-23), δ (24-27)
+        n0 = (L[c] * x0 + L[c + W] * x1) + (L[c + 2 * W] * x2 + L[c + 3 * W] * x3)
+        n1 = (L[c + 4 * W] * x0 + L[c + 5 * W] * x1) + (L[c + 6 * W] * x2 + L[c + 7 * W] * x3)
+        n2 = (L[c + 8 * W] * x0 + L[c + 9 * W] * x1) + (L[c + 10 * W] * x2 + L[c + 11 * W] * x3)
+        n3 = (L[c + 12 * W] * x0 + L[c + 13 * W] * x1) + (L[c + 14 * W] * x2 + L[c + 15 * W] * x3)
+        n0 += L[c + 16 * W] * u0 + L[c + 20 * W] * u1 + L[c + 24 * W]
+        n1 += L[c + 17 * W] * u0 + L[c + 21 * W] * u1 + L[c + 25 * W]
+        n2 += L[c + 18 * W] * u0 + L[c + 22 * W] * u1 + L[c + 26 * W]
+        n3 += L[c + 19 * W] * u0 + L[c + 23 * W] * u1 + L[c + 27 * W]
         L[_XN * W + j] = n0
         L[(_XN + 1) * W + j] = n1
         L[(_XN + 2) * W + j] = n2
@@ -580,8 +610,33 @@ def regime_kernel(  # type: ignore[no-untyped-def]
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH)
 def _event_step(  # type: ignore[no-untyped-def]
-    b, x0, x1, x2, x3, e0, e1, e2, e3, u0, u1, h, var, sk, sK, sF, dk, dC, dF, unilateral, z, T,
-    Dd, D0, P0, D1, P1,
+    b,
+    x0,
+    x1,
+    x2,
+    x3,
+    e0,
+    e1,
+    e2,
+    e3,
+    u0,
+    u1,
+    h,
+    var,
+    sk,
+    sK,
+    sF,
+    dk,
+    dC,
+    dF,
+    unilateral,
+    z,
+    T,
+    Dd,
+    D0,
+    P0,
+    D1,
+    P1,
 ):  # pragma: no cover - compiled
     """The interval ``[0, h]`` from state ``x`` in pieces: each piece in its regime by Taylor
     series, cut at the first boundary its cubic Hermite interpolant reaches (module docstring).
@@ -643,7 +698,11 @@ def _event_step(  # type: ignore[no-untyped-def]
         for q in range(5):
             if D0[q] >= _FAR:
                 continue
-            if D1[q] > 0.0 and D0[q] + sigma * P0[q] / 3.0 > 0.0 and D1[q] - sigma * P1[q] / 3.0 > 0.0:
+            if (
+                D1[q] > 0.0
+                and D0[q] + sigma * P0[q] / 3.0 > 0.0
+                and D1[q] - sigma * P1[q] / 3.0 > 0.0
+            ):
                 continue
             tq = _first_root(D0[q], P0[q], D1[q], P1[q], sigma)
             if tq > 1.0 and D1[q] <= 0.0:

@@ -237,7 +237,11 @@ def pack_regimes(params: QuarterCarParams, g: ArrayLike, elements: Elements) -> 
         sF[:, seg] -= (dsk[:, i] * sk[:, i])[:, None]
     damper = elements.damper
     if damper is None or damper.is_linear:
-        c = params.c1 if damper is None else _per_variant("damper compression", damper.compression, B)
+        c = (
+            params.c1
+            if damper is None
+            else _per_variant("damper compression", damper.compression, B)
+        )
         dk = np.zeros((B, 0))
         dC = np.asarray(c, dtype=np.float64).reshape(B, 1).copy()
         dF = np.zeros((B, 1))
