@@ -167,6 +167,9 @@ def test_against_solve_ivp(case: str) -> None:
     assert np.mean(-s > 0.02) > 0.02 and np.mean(s > 0.03) > 0.005
     res = simulate_nonlinear(params(), road, DT, elements, histories=True)
     assert_extremes(res, ref)
+    if case != "degressive":
+        # piecewise-linear elements: exact steps per regime, events located (measured 1e-9)
+        assert_extremes(res, ref, tol=1e-8)
     for i, name in enumerate(OUTPUTS):
         # the whole history, looser: 1e-5 of the range
         span = float(np.ptp(ref[:, i]))

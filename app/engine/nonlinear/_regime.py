@@ -163,25 +163,22 @@ def _segment(knots, n, x):  # type: ignore[no-untyped-def]  # pragma: no cover
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH)
-def _dist(sk, nsk, dk, ndk, iS, iD, iT, unilateral, s, v, raw, vp, ap, rawp, Dv, Dp):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """The distances ``Dv`` (5,) of a state to its regime's boundaries (stop segment below and
-    above, damper segment below and above, the tire's contact), positive inside, and their
-    rates ``Dp``; ``vp``, ``ap``, ``rawp``: the rates of ``s``, ``v`` and the raw contact
-    force. Absent boundaries are ``_FAR`` away at rate 0."""
-    Dv[0] = s - sk[iS - 1] if iS > 0 else _FAR
-    Dp[0] = vp if iS > 0 else 0.0
-    Dv[1] = sk[iS] - s if iS < nsk else _FAR
-    Dp[1] = -vp if iS < nsk else 0.0
-    Dv[2] = v - dk[iD - 1] if iD > 0 else _FAR
-    Dp[2] = ap if iD > 0 else 0.0
-    Dv[3] = dk[iD] - v if iD < ndk else _FAR
-    Dp[3] = -ap if iD < ndk else 0.0
-    if unilateral:
-        Dv[4] = -raw if iT == 1 else raw
-        Dp[4] = -rawp if iT == 1 else rawp
-    else:
-        Dv[4] = _FAR
-        Dp[4] = 0.0
+def _dist(lo_s, hi_s, lo_v, hi_v, ts, s, v, raw, vp, ap, rawp, Dv, Dp):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The distances ``Dv`` (5,) of a state to its regime's boundaries (the knots ``lo_s``,
+    ``hi_s`` of ``s`` and ``lo_v``, ``hi_v`` of ``v`` bounding its segments, ``∓_FAR`` if
+    none; the tire's contact on side ``ts``: +1 on, -1 off, 0 linear), positive inside, and
+    their rates ``Dp``; ``vp``, ``ap``, ``rawp``: the rates of ``s``, ``v`` and the raw
+    contact force ``raw``. Absent boundaries are ``_FAR`` away at rate 0."""
+    Dv[0] = s - lo_s
+    Dp[0] = vp if lo_s > -_FAR else 0.0
+    Dv[1] = hi_s - s
+    Dp[1] = -vp if hi_s < _FAR else 0.0
+    Dv[2] = v - lo_v
+    Dp[2] = ap if lo_v > -_FAR else 0.0
+    Dv[3] = hi_v - v
+    Dp[3] = -ap if hi_v < _FAR else 0.0
+    Dv[4] = ts * raw if ts != 0.0 else _FAR
+    Dp[4] = ts * rawp
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH)
@@ -643,8 +640,6 @@ def _event_step(  # type: ignore[no-untyped-def]
     ``e``: the end of the first piece, the exact step in the start regime. Returns the state at
     ``h``."""
     im1, im2, k1, k2, W = var[b, 0], var[b, 1], var[b, 2], var[b, 3], var[b, 4]
-    skb = sk[b]
-    dkb = dk[b]
     nsk = sk.shape[1]
     ndk = dk.shape[1]
     du = (u1 - u0) / h
@@ -652,8 +647,8 @@ def _event_step(  # type: ignore[no-untyped-def]
     s = x0 - x1
     v = x2 - x3
     raw = W + k2 * (u0 - x1)
-    iS = _segment(skb, nsk, s)
-    iD = _segment(dkb, ndk, v)
+    iS = _segment(sk[b], nsk, s)
+    iD = _segment(dk[b], ndk, v)
     iT = 1 if (unilateral and raw <= 0.0) else 0
     y0, y1, y2, y3 = x0, x1, x2, x3
     piece = 0
@@ -675,7 +670,12 @@ def _event_step(  # type: ignore[no-untyped-def]
         f = K * s + Cr * v + F0
         tf = k2t * (ut - y1) + T0
         ar = -f * im1 - (f + tf) * im2
-        _dist(skb, nsk, dkb, ndk, iS, iD, iT, unilateral, s, v, raw, v, ar, k2 * (du - y3), D0, P0)
+        lo_s = sk[b, iS - 1] if iS > 0 else -_FAR
+        hi_s = sk[b, iS] if iS < nsk else _FAR
+        lo_v = dk[b, iD - 1] if iD > 0 else -_FAR
+        hi_v = dk[b, iD] if iD < ndk else _FAR
+        ts = (-1.0 if iT == 1 else 1.0) if unilateral else 0.0
+        _dist(lo_s, hi_s, lo_v, hi_v, ts, s, v, raw, v, ar, k2 * (du - y3), D0, P0)
         for q in range(5):
             D0[q] = max(D0[q], 0.0)
         if piece == 0:
@@ -690,8 +690,7 @@ def _event_step(  # type: ignore[no-untyped-def]
         f1 = K * s1 + Cr * v1 + F0
         tf1 = k2t * (u1 - z[1]) + T0
         ar1 = -f1 * im1 - (f1 + tf1) * im2
-        _dist(skb, nsk, dkb, ndk, iS, iD, iT, unilateral, s1, v1, raw1, v1, ar1,
-              k2 * (du - z[3]), D1, P1)  # fmt: skip
+        _dist(lo_s, hi_s, lo_v, hi_v, ts, s1, v1, raw1, v1, ar1, k2 * (du - z[3]), D1, P1)
         # the first boundary reached in the piece
         t_hit = 2.0
         q_hit = -1

@@ -10,7 +10,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from app.engine.nonlinear._elements import Elements, hinge_form, table_force
+from app.engine.nonlinear._elements import Damper, Elements, hinge_form, table_force
 from app.engine.nonlinear._kernel import (
     C_CC,
     C_CR,
@@ -183,11 +183,20 @@ def _kinks(e: NDArray[np.float64], ds: NDArray[np.float64]) -> NDArray[np.bool_]
     return np.asarray(np.abs(ds) > _COLLINEAR * max(float(np.max(np.abs(ds), initial=0.0)), 1e-300))
 
 
+def _piecewise(damper: Damper) -> bool:
+    """Whether the damper's force is piecewise linear (every kind but the degressive with a
+    nonzero degressivity: with zero it is the bilinear damper)."""
+    return damper.kind != "degressive" or bool(
+        np.all(damper.d_compression == 0.0) and np.all(damper.d_rebound == 0.0)
+    )
+
+
 def pack_regimes(params: QuarterCarParams, g: ArrayLike, elements: Elements) -> RegimePack:
     """The piecewise-linear elements as segments for :func:`._regime.regime_kernel`:
     ``var`` (B, 7), the stops' knots on the working space ``sk`` (B, nS - 1) with each
     segment's slope ``sK`` and constant ``sF`` (B, nS), the damper's knots on the relative
-    velocity ``dk`` (B, nD - 1) with ``dC``, ``dF`` (B, nD). Not for the degressive damper."""
+    velocity ``dk`` (B, nD - 1) with ``dC``, ``dF`` (B, nD). Not for a degressive damper with a
+    nonzero degressivity (ValueError)."""
     B = len(params)
     grav = _per_variant("g", np.asarray(g, dtype=np.float64), B)
     if not np.all(np.isfinite(grav)) or np.any(grav <= 0.0):
@@ -254,7 +263,7 @@ def pack_regimes(params: QuarterCarParams, g: ArrayLike, elements: Elements) -> 
         dk = np.tile(e, (B, 1))
         dC = np.tile(s0 + np.concatenate([[0.0], np.cumsum(ds)]), (B, 1))
         dF = np.tile(a - np.concatenate([[0.0], np.cumsum(ds * e)]), (B, 1))
-    elif damper.kind == "bilinear":
+    elif damper.kind == "bilinear" or (damper.kind == "degressive" and _piecewise(damper)):
         dk = np.zeros((B, 1))
         dC = np.stack(
             [
@@ -265,7 +274,7 @@ def pack_regimes(params: QuarterCarParams, g: ArrayLike, elements: Elements) -> 
         )
         dF = np.zeros((B, 2))
     else:
-        raise ValueError("the degressive damper is not piecewise linear")
+        raise ValueError("a degressive damper with a nonzero degressivity is not piecewise linear")
     return (
         var,
         np.ascontiguousarray(sk),
@@ -398,8 +407,8 @@ def simulate_nonlinear(
     force ``F_d(v)`` (rebound positive) and each stop's force (>= 0, zero without the stop).
     Results do not depend on ``threads`` (bitwise) nor on the other variants of the batch.
     ``stats``, if given, receives ``event_fraction`` ``(B,)``: the share of the sample intervals
-    that were not one exact step of a regime (:mod:`._regime`; 1 for the degressive damper,
-    whose every interval is RK4-substepped by :mod:`._kernel`).
+    that were not one exact step of a regime (:mod:`._regime`; 1 for a degressive damper with a
+    nonzero degressivity, whose every interval is RK4-substepped by :mod:`._kernel`).
     """
     if not isinstance(params, QuarterCarParams):
         raise ValueError(f"params must be a QuarterCarParams, got {type(params).__name__}")
@@ -431,7 +440,7 @@ def simulate_nonlinear(
     if not np.all(np.isfinite(scale)):
         raise ValueError("road_scale must be finite")
     n_threads = check_threads(threads)
-    degressive = elements.damper is not None and elements.damper.kind == "degressive"
+    degressive = elements.damper is not None and not _piecewise(elements.damper)
     n_chunks = (B + LANES - 1) // LANES
     n_parts = max(1, min(n_threads, n_chunks))
     histories = histories or element_forces
