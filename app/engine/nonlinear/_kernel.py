@@ -26,7 +26,7 @@ from __future__ import annotations
 from typing import Final
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from app.engine.simulate import LANES
 
@@ -103,7 +103,7 @@ def _reduce(R, I, q, j, v, k):  # type: ignore[no-untyped-def]  # noqa: E741  # 
     R[2 * N_OUT + q, j] += v * v
 
 
-@njit(cache=True, nogil=True, parallel=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
 def nonlinear_kernel(  # type: ignore[no-untyped-def]
     coef,
     kn,
@@ -115,6 +115,8 @@ def nonlinear_kernel(  # type: ignore[no-untyped-def]
     dt,
     theta,
     n_parts,
+    p_lo,
+    p_hi,
     do_env,
     do_hist,
     hist_slot,
@@ -125,12 +127,15 @@ def nonlinear_kernel(  # type: ignore[no-untyped-def]
     env_i,
     hist,
 ):  # pragma: no cover - compiled
-    """Run the batch: ``coef`` (B, N_COEF), knots ``kn`` (B, 6, K) with ``nk`` = (damper, bump,
-    rebound) knot counts, road rows ``row``/``scale`` (B,) of ``road`` (R, N). Results:
+    """Run the parts ``p_lo <= p < p_hi`` of ``n_parts`` (contiguous lane chunks; the driver
+    runs the parts in threads, this function releases the GIL) of the batch: ``coef``
+    (B, N_COEF), knots ``kn`` (B, 6, K) with ``nk`` = (damper, bump, rebound) knot counts, road
+    rows ``row``/``scale`` (B,) of ``road`` (R, N). Results:
     ``red_f`` (B, 15) = max, min, sum of squares of the 5 outputs (acceleration, tire force,
     working space, road holding, contact force), ``red_i`` (B, 10) their first sample indices,
     ``counts`` (B, 3) samples airborne / on the bump stop / on the rebound stop; per-part
-    envelopes ``env_f``/``env_i`` (n_parts, 10, N) reduced into part 0; ``hist`` (n_hist, B, N)
+    envelopes ``env_f``/``env_i`` (n_parts, 10, N) (the driver merges them in batch order);
+    ``hist`` (n_hist, B, N)
     with ``hist_slot`` (N_OUT + 1,) the row of each output's history (-1: none), the last the
     relative velocity ``z1' - z2'`` [m/s] (for the element forces).
     """
@@ -141,7 +146,7 @@ def nonlinear_kernel(  # type: ignore[no-untyped-def]
     nkd, nkb, nkr = nk[0], nk[1], nk[2]
     inv_dt = 1.0 / dt
     n_chunks = (B + W - 1) // W
-    for p in prange(n_parts):
+    for p in range(p_lo, p_hi):
         c_lo = (p * n_chunks) // n_parts
         c_hi = ((p + 1) * n_chunks) // n_parts
         if do_env:
@@ -400,13 +405,3 @@ def nonlinear_kernel(  # type: ignore[no-untyped-def]
                     red_i[b, q] = I[q, j]
                 for q in range(3):
                     counts[b, q] = CNT[q, j]
-    if do_env:
-        for p in range(1, n_parts):
-            for q in range(N_OUT):
-                for k in range(N):
-                    if env_f[p, q, k] > env_f[0, q, k]:
-                        env_f[0, q, k] = env_f[p, q, k]
-                        env_i[0, q, k] = env_i[p, q, k]
-                    if env_f[p, N_OUT + q, k] < env_f[0, N_OUT + q, k]:
-                        env_f[0, N_OUT + q, k] = env_f[p, N_OUT + q, k]
-                        env_i[0, N_OUT + q, k] = env_i[p, N_OUT + q, k]

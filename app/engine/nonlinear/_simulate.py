@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Final
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -286,48 +285,26 @@ def pack_regimes(params: QuarterCarParams, g: ArrayLike, elements: Elements) -> 
     )
 
 
-def _run_regimes(
-    pack: RegimePack,
-    unilateral: bool,
-    row: NDArray[np.intp],
-    scale: NDArray[np.float64],
-    road: NDArray[np.float64],
-    dt: float,
-    n_parts: int,
-    envelope: bool,
-    histories: bool,
-    hist_slot: NDArray[np.intp],
-    red_f: NDArray[np.float64],
-    red_i: NDArray[np.int64],
-    counts: NDArray[np.int64],
-    env_f: NDArray[np.float64],
-    env_i: NDArray[np.int64],
-    hist: NDArray[np.float64],
-) -> None:
-    """:func:`._regime.regime_kernel` on ``n_parts`` contiguous variant ranges in threads (the
-    kernel releases the GIL), the parts' envelopes merged into part 0 in batch order."""
-    n_chunks = (pack[0].shape[0] + LANES - 1) // LANES
-    bounds = [(p * n_chunks) // n_parts for p in range(n_parts + 1)]
-
-    def part(p: int) -> None:
-        regime_kernel(
-            bounds[p], bounds[p + 1], *pack, unilateral, row, scale, road, dt, envelope,
-            histories, hist_slot, red_f, red_i, counts, env_f[p], env_i[p], hist,
-        )  # fmt: skip
-
+def _in_parts(run: Callable[[int], object], n_parts: int) -> None:
+    """``run(p)`` for every part ``p < n_parts``, in threads if more than one (the kernels
+    release the GIL)."""
     if n_parts == 1:
-        part(0)
+        run(0)
     else:
         with ThreadPoolExecutor(n_parts) as pool:
-            list(pool.map(part, range(n_parts)))
-    if envelope:
-        for p in range(1, n_parts):
-            up = env_f[p, :N_OUT] > env_f[0, :N_OUT]
-            lo = env_f[p, N_OUT:] < env_f[0, N_OUT:]
-            env_f[0, :N_OUT][up] = env_f[p, :N_OUT][up]
-            env_i[0, :N_OUT][up] = env_i[p, :N_OUT][up]
-            env_f[0, N_OUT:][lo] = env_f[p, N_OUT:][lo]
-            env_i[0, N_OUT:][lo] = env_i[p, N_OUT:][lo]
+            list(pool.map(run, range(n_parts)))
+
+
+def _merge_envelopes(env_f: NDArray[np.float64], env_i: NDArray[np.int64]) -> None:
+    """The parts' envelopes ``(n_parts, 10, N)`` merged into part 0 in batch order (a later
+    part wins only where strictly beyond: the lowest variant attaining each extreme)."""
+    for p in range(1, env_f.shape[0]):
+        up = env_f[p, :N_OUT] > env_f[0, :N_OUT]
+        lo = env_f[p, N_OUT:] < env_f[0, N_OUT:]
+        env_f[0, :N_OUT][up] = env_f[p, :N_OUT][up]
+        env_i[0, :N_OUT][up] = env_i[p, :N_OUT][up]
+        env_f[0, N_OUT:][lo] = env_f[p, N_OUT:][lo]
+        env_i[0, N_OUT:][lo] = env_i[p, N_OUT:][lo]
 
 
 def _element_forces(
@@ -462,32 +439,36 @@ def simulate_nonlinear(
         hist = np.empty((0, 0, 0))
     red_f = np.empty((B, 3 * N_OUT))
     red_i = np.empty((B, 2 * N_OUT), dtype=np.int64)
-    # the regime kernel's fourth count: its event steps (the share of the intervals stepped in
-    # pieces, :attr:`NonlinearResult.event_fraction`)
+    # the regime kernel's fourth count: its event steps (``stats["event_fraction"]``)
     counts = np.zeros((B, 3 if degressive else 4), dtype=np.int64)
     n_env = N if envelope else 0
     env_f = np.empty((n_parts, 2 * N_OUT, n_env))
     env_i = np.empty((n_parts, 2 * N_OUT, n_env), dtype=np.int64)
     if degressive:
         coef, kn, nk, _ = pack_nonlinear(params, g, elements, dt)
-        previous = numba.get_num_threads()
-        if n_threads != previous:
-            numba.set_num_threads(n_threads)
-        try:
+
+        def part(p: int) -> None:
             nonlinear_kernel(
-                coef, kn, nk, degressive, row, scale, road_arr, dt, float(theta), n_parts,
-                bool(envelope), bool(histories), hist_slot, red_f, red_i, counts, env_f, env_i,
-                hist,
+                coef, kn, nk, degressive, row, scale, road_arr, dt, float(theta), n_parts, p,
+                p + 1, bool(envelope), bool(histories), hist_slot, red_f, red_i, counts, env_f,
+                env_i, hist,
             )  # fmt: skip
-        finally:
-            if n_threads != previous:
-                numba.set_num_threads(previous)
+
     else:
-        _run_regimes(
-            pack_regimes(params, g, elements), elements.tire == "unilateral", row, scale,
-            road_arr, dt, n_parts, bool(envelope), bool(histories), hist_slot, red_f, red_i,
-            counts, env_f, env_i, hist,
-        )  # fmt: skip
+        pack = pack_regimes(params, g, elements)
+        unilateral = elements.tire == "unilateral"
+        bounds = [(p * n_chunks) // n_parts for p in range(n_parts + 1)]
+
+        def part(p: int) -> None:
+            regime_kernel(
+                bounds[p], bounds[p + 1], *pack, unilateral, row, scale, road_arr, dt,
+                bool(envelope), bool(histories), hist_slot, red_f, red_i, counts, env_f[p],
+                env_i[p], hist,
+            )  # fmt: skip
+
+    _in_parts(part, n_parts)
+    if envelope:
+        _merge_envelopes(env_f, env_i)
     if stats is not None:
         stats["event_fraction"] = (
             counts[:, 3] / max(N - 1, 1) if counts.shape[1] > 3 else np.ones(B)
