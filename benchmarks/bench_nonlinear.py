@@ -4,7 +4,21 @@ The paper car (m1 in [280.35, 342.65] kg, k2 in [1.35e5, 1.65e5] N/m, m2 = 28 kg
 N/m) with every element active: a unilateral tire, a bilinear damper (1500 / 4500 N·s/m), the
 ADAMS/Car stop table in bump (40 mm clearance) and rebound (25 mm), on an ISO 8608 class-E
 road (G0 = 4096e-6 m³, w = 2) at 20 m/s, 10 s at dt = 1 ms (N = 10^4 samples); extremes of the
-five outputs and the airborne / stop shares. One thread.
+five outputs and the airborne / stop shares. One thread; throughputs from the best of
+``--repeats`` calls' CPU time of that thread (``time.thread_time``: the machine is shared), the
+wall time printed too, with the load average.
+
+The kernel (:mod:`app.engine.nonlinear._regime`) takes each interval's exact step of the lane's
+regime (the elements are piecewise linear) and integrates the ~5 % of *event* intervals, where
+a knot is crossed, in pieces by Taylor series; its error against ``solve_ivp`` is 1e-11 to
+9e-10 of each output's range (tests/test_nonlinear.py).
+
+Measured (2 shared CPUs, load average 1.9; the first call compiles in 10.6 s, 0.3 s from the
+cache): ``nonlinear_sims_per_s_per_core=2110.0 ratio_vs_linear=0.1490``, 5.0 % event intervals,
+``ratio_vs_solve_ivp=8734`` (solve_ivp 0.24/s); the linear kernel 14,160/s in the same run. The
+RK4 kernel this replaced: 310/s against the linear kernel's 13,565/s at a load of 1.0
+(``ratio_vs_linear=0.0228``; 560/s when the linear kernel did ~40,000/s). Below the 10,000/s of
+issue 23: about 6,000/s when the linear kernel does 40,000/s, if the ratio holds.
 
 Compared, in the same run, with
 * the linear kernel (:func:`app.engine.simulate.simulate`) on the same batch and road (the

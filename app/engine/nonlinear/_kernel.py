@@ -1,4 +1,6 @@
-"""The numba kernel of the nonlinear quarter car (variants in lanes, fused reductions).
+"""The numba kernel of the nonlinear quarter car with a degressive damper (variants in lanes,
+fused reductions); every other element is piecewise linear and stepped exactly per regime by
+:mod:`._regime`.
 
 Integration, per road sample interval ``[t_k, t_k+1]`` (road linear in between, as the linear
 kernel's first-order hold) and per lane:
@@ -18,7 +20,9 @@ kernel's first-order hold) and per lane:
 
 Every lane is computed by the same code from its own data only (lanes that need fewer substeps
 than their chunk-mates take zero-length steps, which leave the state unchanged), so a variant's
-result does not depend on the batch it is in nor on the thread count.
+result does not depend on the batch it is in nor on the thread count. Not parallel itself (the
+driver runs its parts in threads): numba's parfor passes made most of a compile of about 57 s,
+without them about 17 s.
 """
 
 from __future__ import annotations

@@ -1,42 +1,51 @@
 """The numba kernel of the piecewise-linear quarter car: exact steps per regime, events located.
 
-With a unilateral tire, a bilinear or table damper and stops (every element but the degressive
-damper), the suspension force is piecewise linear in the state: the working space ``s`` and the
-relative velocity ``v`` each lie in a *segment* between consecutive knots of the stops' and
-the damper's hinge forms, and the tire is on or off the road. Within such a *regime* ``r`` the
-quarter car is a linear system ``F = K_r·s + C_r·v + F0_r`` (``K_r = k1`` + the stops' slope of
-the segment, ``C_r`` the damper's, ``F0_r`` their hinge constants), the tire force
-``k2·(ξ - z2)`` (on) or ``-W`` (off). Its exact first-order-hold step over a sample interval,
-``x+ = Φ_r x + γ0_r ξ_k + γ1_r ξ_k+1 + δ_r``, is computed once per variant and regime on its
-first use (Taylor series of the 7-state augmented system ``[x, ξ, ξ', 1]``, scaled so that
-``h·ρ <= 1/2`` and squared back, summed to 1e-17 of the first term).
+With a unilateral tire, a bilinear or table damper (or a degressive one with zero degressivity)
+and stops, the suspension force is piecewise linear in the state: the working space ``s`` and
+the relative velocity ``v`` each lie in a *segment* between consecutive knots of the stops' and
+the damper's hinge forms (collinear table points are no knots), and the tire is on or off the
+road. Within such a *regime* ``r`` the quarter car is a linear system: the suspension force
+``F = K_r·s + C_r·v + F0_r`` (``K_r = k1`` + the stops' slope on the segment, ``C_r`` the
+damper's, ``F0_r`` their hinge constants), the tire force ``k2·(ξ - z2)`` (on) or ``-W`` (off).
+Its exact first-order-hold step over a sample interval, ``x+ = Φ_r x + γ0_r ξ_k + γ1_r ξ_k+1 +
+δ_r``, is computed once per variant and regime, on its first use (Taylor series on the columns of
+the 7-state augmented system ``[x, ξ, ξ', 1]`` at ``h/2^s`` with ``h·ρ_r/2^s <= 1/2``, to the
+term bound 2^-53, squared ``s`` times; ``ρ_r = sqrt((K_r + k2)·(1/m1 + 1/m2)) + C_r·(1/m1 +
+1/m2)`` bounds the regime's rates).
 
-Per sample interval and variant (every variant alone, time-inner):
+Per sample interval, for every lane of a chunk of LANES variants:
 
-* **the exact step**: the step of the regime at the sample is taken; it is kept when the end
-  state lies in the same regime and no *switching function* of the regime's boundaries (each
-  distance ``d`` to a knot of ``s`` or ``v``, or ``±`` the contact force before the clip) can
-  have left it in between: the cubic Hermite interpolant of ``d`` from its exact values and
-  slopes at both ends has Bézier control points ``d0, d0 + h·d0'/3, d1 - h·d1'/3, d1`` all
-  above a margin ``h·(|d0'| + |d1'|)·(h·ρ_r)³/24`` (the interpolant then stays above it; its
-  error is ``h⁴/384·max|d⁗|``, and ``|d⁗| <~ ρ³|d'|`` in a regime of spectral radius
-  ``ρ_r``; the margin is eight times that estimate).
-* **an event step** otherwise: from the sample, each piece in its regime is integrated by the
-  regime's Taylor series (to 1e-17, substeps of ``h·ρ <= 1/2``) and cut at the first root of
-  a boundary's cubic Hermite interpolant in the piece (bisected to rounding); the regime is then
-  switched across that boundary and the rest of the interval integrated alike. The root's error
-  (``O(h⁴)``) enters only at second order, since every element force is continuous at its
-  knots.
+* **the exact step** of the lane's regime is taken (a vector loop over the lanes, each with its
+  regime's coefficients); it is kept when the end state lies in the same regime and no
+  *switching function* of the regime's boundaries (the distance ``d`` to each knot of ``s`` and
+  ``v`` bounding its segments, ``±`` the contact force before the clip) can have left it in
+  between: the cubic Hermite interpolant of ``d`` from its exact values and slopes at both
+  ends has its Bézier control points ``d0 + h·d0'/3`` and ``d1 - h·d1'/3`` above the margin
+  ``h·(|d0'| + |d1'|)·(h·ρ_r)³/24`` (the convex hull property: the interpolant then stays above
+  it). The interpolant's error is ``h⁴/384·max|d⁗|`` and ``|d⁗| <~ ρ_r³·|d'|``: the margin
+  is eight times that estimate (an estimate, not a proof; what a shallower graze would miss is
+  a force of a slope change times a depth below the margin for less than a step).
+* **an event step** otherwise, for that lane alone: the interval in pieces, each in its regime
+  by the regime's Taylor series (terms to the bound 2^-53, substeps of ``h·ρ_r <= 1/2``; the
+  first piece's end is the exact step already taken), cut at the first root of a boundary's
+  cubic Hermite interpolant in the piece (on its monotone pieces by regula falsi to 1e-14 of its
+  scale); the regime is switched across that boundary and the rest of the interval integrated
+  alike. The root's error (``O(h⁴)``) enters the state only at second order, since every
+  element force is continuous at its knots.
 
-The error is therefore rounding plus the missed grazes of a switching function shallower than
-the margin; tests/test_nonlinear.py measures it against ``solve_ivp`` (below 1e-6 of every
-output's range on lift-off roads hitting both stops). With every element out of reach the
-regime never changes and the step is the linear quarter car's exact FOH step, computed here
-to rounding.
+The error is rounding plus grazes shallower than the margin. tests/test_nonlinear.py measures
+it against ``solve_ivp`` (DOP853, rtol 1e-10, restarted at every sample) on lift-off roads
+that hit both stops: every output's extremes within 1e-8 of its range (measured 1e-11 to 9e-10:
+the reference's own error), the histories within 1e-5. With every element out of reach the
+regime never changes and the step is the linear quarter car's exact FOH step to rounding (2e-13
+of the range against :func:`app.engine.simulate.simulate`). On the class-E road of
+``benchmarks/bench_nonlinear.py`` about 5 % of the intervals are event steps, nearly all with
+one boundary crossed.
 
-Every variant is computed by the same code from its own data only, so its result does not
-depend on the batch it is in nor on the thread count (the driver runs disjoint variant ranges
-in threads and merges the envelopes in batch order).
+Every lane is computed by the same code from its own data only (a vector loop computes each
+lane as the scalar code would), so a variant's result does not depend on the batch it is in,
+its lane nor the thread count (the driver runs disjoint chunk ranges in threads and merges the
+envelopes in batch order).
 """
 
 from __future__ import annotations
