@@ -50,6 +50,7 @@ envelopes in batch order).
 
 from __future__ import annotations
 
+import math
 from typing import Final
 
 import numpy as np
@@ -73,36 +74,25 @@ _FASTMATH = {"contract"}
 _FAR = 1.0e30
 #: ``1/n`` (a constant of the compiled code: no division in the Taylor loops).
 _INV = np.array([0.0] + [1.0 / n for n in range(1, 41)])
+#: ``_THR[n]``: the largest ``x`` with ``x^n/n! <= 1.1e-16`` (the Taylor series of a step
+#: ``x = σ·ρ`` needs the first ``n`` with ``x <= _THR[n]`` terms).
+_THR = np.array(
+    [0.0] + [math.exp((math.log(1.1e-16) + math.lgamma(n + 1)) / n) for n in range(1, 41)]
+)
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
-def _rhs(K, C, F0, k2t, T0, im1, im2, z, out):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """``out = M z`` for the augmented state ``z = [z1, z2, z1', z2', ξ, ξ', 1]`` of a
-    regime (``ξ'' = 0``)."""
-    f = K * (z[0] - z[1]) + C * (z[2] - z[3]) + F0 * z[6]
-    out[0] = z[2]
-    out[1] = z[3]
-    out[2] = -f * im1
-    out[3] = (f + k2t * (z[4] - z[1]) + T0 * z[6]) * im2
-    out[4] = z[5]
-    out[5] = 0.0
-    out[6] = 0.0
-
-
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
 def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Advance the augmented state ``z`` (7,) by ``sigma`` in place: the regime's Taylor series
-    in ``m`` substeps of ``sigma·rho/m <= 1/2``, each to the first term whose bound
-    ``(sigma·rho/m)^n/n!`` is below 2^-53 (at most 14 terms at 1/2, 11 at the paper car's
-    ``h·ρ`` of 0.26). ``T``, ``D``: unused scratch (kept for the signature)."""
+    in ``m`` substeps of ``sigma·rho/m <= 1/2``, each to the first term ``n`` whose bound
+    ``(sigma·rho/m)^n/n!`` is below 1.1e-16 (:data:`_THR`; 15 terms at 1/2, 13 at the paper
+    car's ``h·ρ`` of 0.26). ``T``, ``D``: unused scratch (kept for the signature)."""
     m = max(1, int(np.ceil(sigma * rho * 2.0)))
     hs = sigma / m
     hr = hs * rho
     n_terms = 1
-    bound = hr
-    while bound > 1.1e-16 and n_terms < 40:
+    while hr > _THR[n_terms] and n_terms < 40:
         n_terms += 1
-        bound *= hr * _INV[n_terms]
     y0, y1, y2, y3, u, du, one = z[0], z[1], z[2], z[3], z[4], z[5], z[6]
     for _ in range(m):
         # the first two terms carry the road and the constants; the others only the state
@@ -162,7 +152,7 @@ def _regime_coef(K, C, F0, k2t, T0, im1, im2, rho, h, out, E, E2, z, T, D):  # t
         out[24 + i] = E[i, 6]
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
 def _segment(knots, n, x):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The number of the ``n`` ascending ``knots`` below ``x`` (the segment of ``x``)."""
     i = 0
@@ -171,7 +161,7 @@ def _segment(knots, n, x):  # type: ignore[no-untyped-def]  # pragma: no cover
     return i
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
 def _dist(lo_s, hi_s, lo_v, hi_v, ts, s, v, raw, vp, ap, rawp, Dv, Dp):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The distances ``Dv`` (5,) of a state to its regime's boundaries (the knots ``lo_s``,
     ``hi_s`` of ``s`` and ``lo_v``, ``hi_v`` of ``v`` bounding its segments, ``∓_FAR`` if
@@ -190,7 +180,7 @@ def _dist(lo_s, hi_s, lo_v, hi_v, ts, s, v, raw, vp, ap, rawp, Dv, Dp):  # type:
     Dp[4] = ts * rawp
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
 def _first_root(d0, p0, d1, p1, h):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The first ``t`` in ``[0, 1]`` (fraction of ``h``) where the cubic Hermite interpolant of
     values ``d0 >= 0, d1`` and slopes ``p0, p1`` reaches 0, 2.0 if it stays above: its monotone
@@ -614,7 +604,7 @@ def regime_kernel(  # type: ignore[no-untyped-def]
                 counts[b, q] = int(L[(_CNT + q) * W + j])
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
 def _event_step(  # type: ignore[no-untyped-def]
     b,
     x0,
