@@ -121,18 +121,51 @@ def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma, T, D):  # type: ignore[n
 @njit(cache=True, nogil=True, fastmath=_FASTMATH)
 def _regime_coef(K, C, F0, k2t, T0, im1, im2, rho, h, out, E, E2, z, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The regime's exact FOH step over ``h`` into ``out`` (N_RC,): ``E = exp(M h)`` by Taylor
-    series on the columns at ``h/2^s`` (``h·ρ/2^s <= 1/2``), squared ``s`` times."""
+    series on the columns at ``h/2^s`` (``h·ρ/2^s <= 1/2``; the recursion of :func:`_taylor`,
+    the columns side by side), squared ``s`` times."""
     s = 0
     while h * rho > 0.5 * 2.0**s and s < 60:
         s += 1
     hs = h / 2.0**s
+    hr = hs * rho
+    n_terms = 1
+    while hr > _THR[n_terms] and n_terms < 40:
+        n_terms += 1
+    # the 7 columns' series together (independent chains): E2[:4] the terms' state rows, E's
+    # state rows their sums; column 4 starts at ξ = 1, 5 at ξ' = 1, 6 at 1 (the constants)
+    for i in range(7):
+        for j in range(7):
+            E[i, j] = 1.0 if i == j else 0.0
     for j in range(7):
-        for q in range(7):
-            z[q] = 1.0 if q == j else 0.0
-        # one substep only: hs·rho <= 1/2
-        _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, hs, T, D)
-        for q in range(7):
-            E[q, j] = z[q]
+        u = 1.0 if j == 4 else 0.0
+        du = 1.0 if j == 5 else 0.0
+        one = 1.0 if j == 6 else 0.0
+        y0, y1, y2, y3 = E[0, j], E[1, j], E[2, j], E[3, j]
+        f = K * (y0 - y1) + C * (y2 - y3) + F0 * one
+        E2[0, j] = hs * y2
+        E2[1, j] = hs * y3
+        E2[2, j] = hs * (-f * im1)
+        E2[3, j] = hs * ((f + k2t * (u - y1) + T0 * one) * im2)
+        E2[4, j] = hs * du
+        E[4, j] += hs * du
+    for q in range(4):
+        for j in range(7):
+            E[q, j] += E2[q, j]
+    for n in range(2, n_terms + 1):
+        c = hs * _INV[n]
+        for j in range(7):
+            t0, t1, t2, t3, tu = E2[0, j], E2[1, j], E2[2, j], E2[3, j], E2[4, j]
+            f = K * (t0 - t1) + C * (t2 - t3)
+            a3 = (f + k2t * (tu - t1)) * (c * im2)
+            E2[0, j] = c * t2
+            E2[1, j] = c * t3
+            E2[2, j] = f * (-c * im1)
+            E2[3, j] = a3
+            E2[4, j] = 0.0
+            E[0, j] += c * t2
+            E[1, j] += c * t3
+            E[2, j] += f * (-c * im1)
+            E[3, j] += a3
     for _ in range(s):
         for i in range(7):
             for j in range(7):
