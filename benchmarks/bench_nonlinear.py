@@ -13,12 +13,13 @@ regime (the elements are piecewise linear) and integrates the ~5 % of *event* in
 a knot is crossed, in pieces by Taylor series; its error against ``solve_ivp`` is 1e-11 to
 9e-10 of each output's range (tests/test_nonlinear.py).
 
-Measured (2 shared CPUs, load average 1.9; the first call compiles in 10.6 s, 0.3 s from the
-cache): ``nonlinear_sims_per_s_per_core=2110.0 ratio_vs_linear=0.1490``, 5.0 % event intervals,
-``ratio_vs_solve_ivp=8734`` (solve_ivp 0.24/s); the linear kernel 14,160/s in the same run. The
-RK4 kernel this replaced: 310/s against the linear kernel's 13,565/s at a load of 1.0
-(``ratio_vs_linear=0.0228``; 560/s when the linear kernel did ~40,000/s). Below the 10,000/s of
-issue 23: about 6,000/s when the linear kernel does 40,000/s, if the ratio holds.
+Measured (2 shared CPUs, load average 1.7; the first call compiles in 11-17 s, 0.2 s from the
+cache): ``nonlinear_sims_per_s_per_core=2121.3 ratio_vs_linear=0.1591``, 5.0 % event intervals,
+``ratio_vs_solve_ivp=16290`` (solve_ivp 0.13/s); the linear kernel 13,331/s in the same run
+(other runs: 2,000-2,260/s, ratios 0.15-0.16). The RK4 kernel this replaced: 310/s against the
+linear kernel's 13,565/s at a load of 1.0 (``ratio_vs_linear=0.0228``; 560/s when the linear
+kernel did ~40,000/s), its first call 86 s (57 s idle). Below the 10,000/s of
+issue 23: about 6,400/s when the linear kernel does 40,000/s, if the ratio holds.
 
 Compared, in the same run, with
 * the linear kernel (:func:`app.engine.simulate.simulate`) on the same batch and road (the

@@ -21,8 +21,8 @@ kernel's first-order hold) and per lane:
 Every lane is computed by the same code from its own data only (lanes that need fewer substeps
 than their chunk-mates take zero-length steps, which leave the state unchanged), so a variant's
 result does not depend on the batch it is in nor on the thread count. Not parallel itself (the
-driver runs its parts in threads): numba's parfor passes made most of a compile of about 57 s,
-without them about 17 s.
+driver runs its parts in threads): numba's parfor passes made most of a compile of about 57 s
+idle, without them 17-24 s at a load average of 1.5-1.9.
 """
 
 from __future__ import annotations
