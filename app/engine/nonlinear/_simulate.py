@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Final
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from app.engine.nonlinear._elements import Elements, hinge_form, table_force
+from app.engine.nonlinear._elements import Damper, Elements, hinge_form, table_force
 from app.engine.nonlinear._kernel import (
     C_CC,
     C_CR,
@@ -30,6 +30,7 @@ from app.engine.nonlinear._kernel import (
     N_OUT,
     nonlinear_kernel,
 )
+from app.engine.nonlinear._regime import regime_kernel
 from app.engine.nonlinear._weighted import WkFilter, chunk_variants, weighted_in_chunks
 from app.engine.quarter_car import QuarterCarParams, check_dt
 from app.engine.simulate import LANES, SimulationResult, check_threads, pack_coefficients
@@ -41,6 +42,7 @@ __all__ = [
     "OUTPUTS",
     "NonlinearResult",
     "pack_nonlinear",
+    "pack_regimes",
     "simulate_nonlinear",
 ]
 
@@ -58,9 +60,15 @@ OUTPUTS: Final[tuple[str, ...]] = (
 FRACTIONS: Final[tuple[str, ...]] = ("airborne", "bump_stop", "rebound_stop")
 #: The element forces' histories of ``simulate_nonlinear(..., element_forces=True)`` [N].
 ELEMENT_FORCES: Final[tuple[str, ...]] = ("damper_force", "bump_stop_force", "rebound_stop_force")
-#: RK4 substep control: ``dt/n·λ <= θ`` (see :mod:`._kernel`). The error this gives is measured
-#: against ``solve_ivp`` in tests/test_nonlinear.py (below 1e-6 of every output's range).
+#: RK4 substep control of the degressive damper's kernel: ``dt/n·λ <= θ`` (see :mod:`._kernel`).
+#: The error this gives is measured against ``solve_ivp`` in tests/test_nonlinear.py (below 1e-6
+#: of every output's range). The other elements are piecewise linear: :mod:`._regime` steps them
+#: exactly per regime and does not read θ.
 DEFAULT_THETA: Final[float] = 0.1
+#: Slope changes of a table below this fraction of its largest are collinear points (no kink):
+#: the regime kernel drops them (the force changes by at most that fraction of a slope times
+#: the penetration).
+_COLLINEAR: Final[float] = 1.0e-9
 
 
 NonlinearResult = SimulationResult
@@ -158,6 +166,148 @@ def pack_nonlinear(
     return coef, kn, nk, degressive
 
 
+RegimePack = tuple[
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+]
+
+
+def _kinks(e: NDArray[np.float64], ds: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """The knots of a hinge form that are kinks (slope change above :data:`_COLLINEAR` of the
+    largest)."""
+    return np.asarray(np.abs(ds) > _COLLINEAR * max(float(np.max(np.abs(ds), initial=0.0)), 1e-300))
+
+
+def _piecewise(damper: Damper) -> bool:
+    """Whether the damper's force is piecewise linear (every kind but the degressive with a
+    nonzero degressivity: with zero it is the bilinear damper)."""
+    return damper.kind != "degressive" or bool(
+        np.all(damper.d_compression == 0.0) and np.all(damper.d_rebound == 0.0)
+    )
+
+
+def pack_regimes(params: QuarterCarParams, g: ArrayLike, elements: Elements) -> RegimePack:
+    """The piecewise-linear elements as segments for :func:`._regime.regime_kernel`:
+    ``var`` (B, 7), the stops' knots on the working space ``sk`` (B, nS - 1) with each
+    segment's slope ``sK`` and constant ``sF`` (B, nS), the damper's knots on the relative
+    velocity ``dk`` (B, nD - 1) with ``dC``, ``dF`` (B, nD). Not for a degressive damper with a
+    nonzero degressivity (ValueError)."""
+    B = len(params)
+    grav = _per_variant("g", np.asarray(g, dtype=np.float64), B)
+    if not np.all(np.isfinite(grav)) or np.any(grav <= 0.0):
+        raise ValueError("g must be positive and finite")
+    var = np.empty((B, 7))
+    var[:, 0] = 1.0 / params.m1
+    var[:, 1] = 1.0 / params.m2
+    var[:, 2] = params.k1
+    var[:, 3] = params.k2
+    var[:, 4] = (params.m1 + params.m2) * grav
+    var[:, 5] = -np.inf
+    var[:, 6] = np.inf
+    # the stops on s: bump knots at s = -(clearance + e) (active below), rebound knots at
+    # s = clearance + e (active above), each adding ds·s - ds·knot to F where active
+    knots: list[NDArray[np.float64]] = []
+    slopes: list[NDArray[np.float64]] = []
+    below: list[bool] = []
+    for stop, sign, col in ((elements.bump_stop, -1.0, 5), (elements.rebound_stop, 1.0, 6)):
+        if stop is None:
+            continue
+        clearance = _per_variant("stop clearance", stop.clearance, B)
+        var[:, col] = sign * clearance
+        e, ds = stop.knots()
+        keep = _kinks(e, ds)
+        for e_i, ds_i in zip(e[keep], ds[keep], strict=True):
+            knots.append(sign * (clearance + e_i))
+            slopes.append(np.full(B, ds_i))
+            below.append(sign < 0.0)
+    if knots:
+        sk = np.stack(knots, axis=1)
+        order = np.argsort(sk[0])
+        sk = np.ascontiguousarray(sk[:, order])
+        if np.any(np.diff(sk, axis=1) <= 0.0):
+            raise ValueError("stop knots must be distinct")  # pragma: no cover - clearances > 0
+        dsk = np.stack(slopes, axis=1)[:, order]
+        blw = np.array(below)[order]
+    else:
+        sk = np.zeros((B, 0))
+        dsk = np.zeros((B, 0))
+        blw = np.zeros(0, dtype=bool)
+    nS = sk.shape[1] + 1
+    sK = np.zeros((B, nS))
+    sF = np.zeros((B, nS))
+    for i in range(sk.shape[1]):
+        seg = slice(0, i + 1) if blw[i] else slice(i + 1, nS)
+        sK[:, seg] += dsk[:, i : i + 1]
+        sF[:, seg] -= (dsk[:, i] * sk[:, i])[:, None]
+    damper = elements.damper
+    if damper is None or damper.is_linear:
+        c = (
+            params.c1
+            if damper is None
+            else _per_variant("damper compression", damper.compression, B)
+        )
+        dk = np.zeros((B, 0))
+        dC = np.asarray(c, dtype=np.float64).reshape(B, 1).copy()
+        dF = np.zeros((B, 1))
+    elif damper.kind == "table":
+        x, y = np.array(damper.points).T
+        _, s0, e, ds = hinge_form(x, y)
+        a = -float(np.sum(ds * np.maximum(0.0, -e)))
+        keep = _kinks(e, ds)
+        e, ds = e[keep], ds[keep]
+        dk = np.tile(e, (B, 1))
+        dC = np.tile(s0 + np.concatenate([[0.0], np.cumsum(ds)]), (B, 1))
+        dF = np.tile(a - np.concatenate([[0.0], np.cumsum(ds * e)]), (B, 1))
+    elif damper.kind == "bilinear" or (damper.kind == "degressive" and _piecewise(damper)):
+        dk = np.zeros((B, 1))
+        dC = np.stack(
+            [
+                _per_variant("damper compression", damper.compression, B),
+                _per_variant("damper rebound", damper.rebound, B),
+            ],
+            axis=1,
+        )
+        dF = np.zeros((B, 2))
+    else:
+        raise ValueError("a degressive damper with a nonzero degressivity is not piecewise linear")
+    return (
+        var,
+        np.ascontiguousarray(sk),
+        sK,
+        sF,
+        np.ascontiguousarray(dk),
+        np.ascontiguousarray(dC),
+        dF,
+    )
+
+
+def _in_parts(run: Callable[[int], object], n_parts: int) -> None:
+    """``run(p)`` for every part ``p < n_parts``, in threads if more than one (the kernels
+    release the GIL)."""
+    if n_parts == 1:
+        run(0)
+    else:
+        with ThreadPoolExecutor(n_parts) as pool:
+            list(pool.map(run, range(n_parts)))
+
+
+def _merge_envelopes(env_f: NDArray[np.float64], env_i: NDArray[np.int64]) -> None:
+    """The parts' envelopes ``(n_parts, 10, N)`` merged into part 0 in batch order (a later
+    part wins only where strictly beyond: the lowest variant attaining each extreme)."""
+    for p in range(1, env_f.shape[0]):
+        up = env_f[p, :N_OUT] > env_f[0, :N_OUT]
+        lo = env_f[p, N_OUT:] < env_f[0, N_OUT:]
+        env_f[0, :N_OUT][up] = env_f[p, :N_OUT][up]
+        env_i[0, :N_OUT][up] = env_i[p, :N_OUT][up]
+        env_f[0, N_OUT:][lo] = env_f[p, N_OUT:][lo]
+        env_i[0, N_OUT:][lo] = env_i[p, N_OUT:][lo]
+
+
 def _element_forces(
     params: QuarterCarParams,
     elements: Elements,
@@ -213,6 +363,7 @@ def simulate_nonlinear(
     theta: float = DEFAULT_THETA,
     element_forces: bool = False,
     weighted_rms: bool = False,
+    stats: dict[str, NDArray[np.float64]] | None = None,
 ) -> NonlinearResult:
     """Simulate ``B`` quarter cars with nonlinear elements on sampled roads (fused reductions).
 
@@ -240,6 +391,9 @@ def simulate_nonlinear(
     whose acceleration history would exceed :data:`._weighted.CHUNK_BYTES` runs in chunks of
     variants. Results do not depend on ``threads`` (bitwise) nor on the other variants of the
     batch.
+    ``stats``, if given, receives ``event_fraction`` ``(B,)``: the share of the sample intervals
+    that were not one exact step of a regime (:mod:`._regime`; 1 for a degressive damper with a
+    nonzero degressivity, whose every interval is RK4-substepped by :mod:`._kernel`).
     """
     if not isinstance(params, QuarterCarParams):
         raise ValueError(f"params must be a QuarterCarParams, got {type(params).__name__}")
@@ -271,13 +425,18 @@ def simulate_nonlinear(
     if not np.all(np.isfinite(scale)):
         raise ValueError("road_scale must be finite")
     n_threads = check_threads(threads)
-    if weighted_rms and not (histories or element_forces) and chunk_variants(N) < B:
+    if (
+        weighted_rms
+        and stats is None
+        and not (histories or element_forces)
+        and chunk_variants(N) < B
+    ):
         return weighted_in_chunks(
             simulate_nonlinear, params, road_arr, dt, elements, chunk_variants(N), g=g,
             road_index=row, road_scale=scale, outputs=names, envelope=envelope,
             threads=threads, theta=theta, weighted_rms=True,
         )  # fmt: skip
-    coef, kn, nk, degressive = pack_nonlinear(params, g, elements, dt)
+    degressive = elements.damper is not None and not _piecewise(elements.damper)
     n_chunks = (B + LANES - 1) // LANES
     n_parts = max(1, min(n_threads, n_chunks))
     histories = histories or element_forces
@@ -301,21 +460,40 @@ def simulate_nonlinear(
     hist = np.empty((n_hist, B, N)) if n_hist else np.empty((0, 0, 0))
     red_f = np.empty((B, 3 * N_OUT))
     red_i = np.empty((B, 2 * N_OUT), dtype=np.int64)
-    counts = np.empty((B, 3), dtype=np.int64)
+    # the regime kernel's fourth count: its event steps (``stats["event_fraction"]``)
+    counts = np.zeros((B, 3 if degressive else 4), dtype=np.int64)
     n_env = N if envelope else 0
     env_f = np.empty((n_parts, 2 * N_OUT, n_env))
     env_i = np.empty((n_parts, 2 * N_OUT, n_env), dtype=np.int64)
-    previous = numba.get_num_threads()
-    if n_threads != previous:
-        numba.set_num_threads(n_threads)
-    try:
-        nonlinear_kernel(
-            coef, kn, nk, degressive, row, scale, road_arr, dt, float(theta), n_parts,
-            bool(envelope), n_hist > 0, hist_slot, red_f, red_i, counts, env_f, env_i, hist,
-        )  # fmt: skip
-    finally:
-        if n_threads != previous:
-            numba.set_num_threads(previous)
+    if degressive:
+        coef, kn, nk, _ = pack_nonlinear(params, g, elements, dt)
+
+        def part(p: int) -> None:
+            nonlinear_kernel(
+                coef, kn, nk, degressive, row, scale, road_arr, dt, float(theta), n_parts, p,
+                p + 1, bool(envelope), n_hist > 0, hist_slot, red_f, red_i, counts, env_f,
+                env_i, hist,
+            )  # fmt: skip
+
+    else:
+        pack = pack_regimes(params, g, elements)
+        unilateral = elements.tire == "unilateral"
+        bounds = [(p * n_chunks) // n_parts for p in range(n_parts + 1)]
+
+        def part(p: int) -> None:
+            regime_kernel(
+                bounds[p], bounds[p + 1], *pack, unilateral, row, scale, road_arr, dt,
+                bool(envelope), n_hist > 0, hist_slot, red_f, red_i, counts, env_f[p],
+                env_i[p], hist,
+            )  # fmt: skip
+
+    _in_parts(part, n_parts)
+    if envelope:
+        _merge_envelopes(env_f, env_i)
+    if stats is not None:
+        stats["event_fraction"] = (
+            counts[:, 3] / max(N - 1, 1) if counts.shape[1] > 3 else np.ones(B)
+        )
     at = {name: OUTPUTS.index(name) for name in names}
     hists = {n: hist[s] for s, n in enumerate(names)} if histories else None
     if element_forces and hists is not None:

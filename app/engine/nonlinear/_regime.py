@@ -1,0 +1,764 @@
+"""The numba kernel of the piecewise-linear quarter car: exact steps per regime, events located.
+
+With a unilateral tire, a bilinear or table damper (or a degressive one with zero degressivity)
+and stops, the suspension force is piecewise linear in the state: the working space ``s`` and
+the relative velocity ``v`` each lie in a *segment* between consecutive knots of the stops' and
+the damper's hinge forms (collinear table points are no knots), and the tire is on or off the
+road. Within such a *regime* ``r`` the quarter car is a linear system: the suspension force
+``F = K_r·s + C_r·v + F0_r`` (``K_r = k1`` + the stops' slope on the segment, ``C_r`` the
+damper's, ``F0_r`` their hinge constants), the tire force ``k2·(ξ - z2)`` (on) or ``-W`` (off).
+Its exact first-order-hold step over a sample interval, ``x+ = Φ_r x + γ0_r ξ_k + γ1_r ξ_k+1 +
+δ_r``, is computed once per variant and regime, on its first use (Taylor series on the columns of
+the 7-state augmented system ``[x, ξ, ξ', 1]`` at ``h/2^s`` with ``h·ρ_r/2^s <= 1/2``, to the
+term bound 2^-53, squared ``s`` times; ``ρ_r = sqrt((K_r + k2)·(1/m1 + 1/m2)) + C_r·(1/m1 +
+1/m2)`` bounds the regime's rates).
+
+Per sample interval, for every lane of a chunk of LANES variants:
+
+* **the exact step** of the lane's regime is taken (a vector loop over the lanes, each with its
+  regime's coefficients); it is kept when the end state lies in the same regime and no
+  *switching function* of the regime's boundaries (the distance ``d`` to each knot of ``s`` and
+  ``v`` bounding its segments, ``±`` the contact force before the clip) can have left it in
+  between: the cubic Hermite interpolant of ``d`` from its exact values and slopes at both
+  ends has its Bézier control points ``d0 + h·d0'/3`` and ``d1 - h·d1'/3`` above the margin
+  ``h·(|d0'| + |d1'|)·(h·ρ_r)³/24`` (the convex hull property: the interpolant then stays above
+  it). The interpolant's error is ``h⁴/384·max|d⁗|`` and ``|d⁗| <~ ρ_r³·|d'|``: the margin
+  is eight times that estimate (an estimate, not a proof; what a shallower graze would miss is
+  a force of a slope change times a depth below the margin for less than a step).
+* **an event step** otherwise, for that lane alone: the interval in pieces, each in its regime
+  by the regime's Taylor series (terms to the bound 2^-53, substeps of ``h·ρ_r <= 1/2``; the
+  first piece's end is the exact step already taken), cut at the first root of a boundary's
+  cubic Hermite interpolant in the piece (on its monotone pieces by regula falsi to 1e-14 of its
+  scale); the regime is switched across that boundary and the rest of the interval integrated
+  alike. The root's error (``O(h⁴)``) enters the state only at second order, since every
+  element force is continuous at its knots.
+
+The error is rounding plus grazes shallower than the margin. tests/test_nonlinear.py measures
+it against ``solve_ivp`` (DOP853, rtol 1e-10, restarted at every sample) on lift-off roads
+that hit both stops: every output's extremes within 1e-8 of its range (measured 1e-11 to 9e-10:
+the reference's own error), the histories within 1e-5. With every element out of reach the
+regime never changes and the step is the linear quarter car's exact FOH step to rounding (2e-13
+of the range against :func:`app.engine.simulate.simulate`). On the class-E road of
+``benchmarks/bench_nonlinear.py`` about 5 % of the intervals are event steps, nearly all with
+one boundary crossed.
+
+Every lane is computed by the same code from its own data only (a vector loop computes each
+lane as the scalar code would), so a variant's result does not depend on the batch it is in,
+its lane nor the thread count (the driver runs disjoint chunk ranges in threads and merges the
+envelopes in batch order).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Final
+
+import numpy as np
+from numba import njit
+
+from app.engine.simulate import LANES
+
+#: Coefficients of one regime: ``Φ`` (16, row-major), ``γ0`` (4), ``γ1`` (4), ``δ`` (4).
+N_RC: Final[int] = 28
+#: Further per-regime values (:func:`_regime_info`).
+N_INFO: Final[int] = 13
+#: Outputs, in the order of :data:`app.engine.nonlinear._simulate.OUTPUTS`.
+N_OUT: Final[int] = 5
+#: Rows of the lane outputs ``Y``: acceleration, tire force, working space, road holding,
+#: contact force, relative velocity, suspension force, relative acceleration, the raw contact
+#: force (before the tire's clip).
+NY: Final[int] = 9
+#: Most pieces of one event step (beyond, the rest of the interval is one piece).
+MAX_PIECES: Final[int] = 64
+_FASTMATH = {"contract"}
+_FAR = 1.0e30
+#: ``1/n`` (a constant of the compiled code: no division in the Taylor loops).
+_INV = np.array([0.0] + [1.0 / n for n in range(1, 41)])
+#: ``_THR[n]``: the largest ``x`` with ``x^n/n! <= 1.1e-16`` (the Taylor series of a step
+#: ``x = σ·ρ`` needs the first ``n`` with ``x <= _THR[n]`` terms).
+_THR = np.array(
+    [0.0] + [math.exp((math.log(1.1e-16) + math.lgamma(n + 1)) / n) for n in range(1, 41)]
+)
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Advance the augmented state ``z`` (7,) by ``sigma`` in place: the regime's Taylor series
+    in ``m`` substeps of ``sigma·rho/m <= 1/2``, each to the first term ``n`` whose bound
+    ``(sigma·rho/m)^n/n!`` is below 1.1e-16 (:data:`_THR`; 15 terms at 1/2, 13 at the paper
+    car's ``h·ρ`` of 0.26). ``T``, ``D``: unused scratch (kept for the signature)."""
+    m = max(1, int(np.ceil(sigma * rho * 2.0)))
+    hs = sigma / m
+    hr = hs * rho
+    n_terms = 1
+    while hr > _THR[n_terms] and n_terms < 40:
+        n_terms += 1
+    y0, y1, y2, y3, u, du, one = z[0], z[1], z[2], z[3], z[4], z[5], z[6]
+    for _ in range(m):
+        # the first two terms carry the road and the constants; the others only the state
+        f = K * (y0 - y1) + C * (y2 - y3) + F0 * one
+        t0 = hs * y2
+        t1 = hs * y3
+        t2 = hs * (-f * im1)
+        t3 = hs * ((f + k2t * (u - y1) + T0 * one) * im2)
+        tu = hs * du
+        s0, s1, s2, s3 = y0 + t0, y1 + t1, y2 + t2, y3 + t3
+        for n in range(2, n_terms + 1):
+            c = hs * _INV[n]
+            f = K * (t0 - t1) + C * (t2 - t3)
+            a3 = (f + k2t * (tu - t1)) * (c * im2)
+            tu = 0.0
+            t0, t1, t2, t3 = c * t2, c * t3, f * (-c * im1), a3
+            s0 += t0
+            s1 += t1
+            s2 += t2
+            s3 += t3
+        y0, y1, y2, y3 = s0, s1, s2, s3
+        u += hs * du
+    z[0], z[1], z[2], z[3], z[4] = y0, y1, y2, y3, u
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _regime_coef(K, C, F0, k2t, T0, im1, im2, rho, h, out, E, E2, z, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The regime's exact FOH step over ``h`` into ``out`` (N_RC,): ``E = exp(M h)`` by Taylor
+    series on the columns at ``h/2^s`` (``h·ρ/2^s <= 1/2``; the recursion of :func:`_taylor`,
+    the columns side by side), squared ``s`` times."""
+    s = 0
+    while h * rho > 0.5 * 2.0**s and s < 60:
+        s += 1
+    hs = h / 2.0**s
+    hr = hs * rho
+    n_terms = 1
+    while hr > _THR[n_terms] and n_terms < 40:
+        n_terms += 1
+    # the 7 columns' series together (independent chains): E2[:4] the terms' state rows, E's
+    # state rows their sums; column 4 starts at ξ = 1, 5 at ξ' = 1, 6 at 1 (the constants)
+    for i in range(7):
+        for j in range(7):
+            E[i, j] = 1.0 if i == j else 0.0
+    for j in range(7):
+        u = 1.0 if j == 4 else 0.0
+        du = 1.0 if j == 5 else 0.0
+        one = 1.0 if j == 6 else 0.0
+        y0, y1, y2, y3 = E[0, j], E[1, j], E[2, j], E[3, j]
+        f = K * (y0 - y1) + C * (y2 - y3) + F0 * one
+        E2[0, j] = hs * y2
+        E2[1, j] = hs * y3
+        E2[2, j] = hs * (-f * im1)
+        E2[3, j] = hs * ((f + k2t * (u - y1) + T0 * one) * im2)
+        E2[4, j] = hs * du
+        E[4, j] += hs * du
+    for q in range(4):
+        for j in range(7):
+            E[q, j] += E2[q, j]
+    for n in range(2, n_terms + 1):
+        c = hs * _INV[n]
+        for j in range(7):
+            t0, t1, t2, t3, tu = E2[0, j], E2[1, j], E2[2, j], E2[3, j], E2[4, j]
+            f = K * (t0 - t1) + C * (t2 - t3)
+            a3 = (f + k2t * (tu - t1)) * (c * im2)
+            E2[0, j] = c * t2
+            E2[1, j] = c * t3
+            E2[2, j] = f * (-c * im1)
+            E2[3, j] = a3
+            E2[4, j] = 0.0
+            E[0, j] += c * t2
+            E[1, j] += c * t3
+            E[2, j] += f * (-c * im1)
+            E[3, j] += a3
+    for _ in range(s):
+        for i in range(7):
+            for j in range(7):
+                acc = 0.0
+                for q in range(7):
+                    acc += E[i, q] * E[q, j]
+                E2[i, j] = acc
+        for i in range(7):
+            for j in range(7):
+                E[i, j] = E2[i, j]
+    inv_h = 1.0 / h
+    for i in range(4):
+        for j in range(4):
+            out[4 * i + j] = E[i, j]
+        out[16 + i] = E[i, 4] - E[i, 5] * inv_h
+        out[20 + i] = E[i, 5] * inv_h
+        out[24 + i] = E[i, 6]
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+def _segment(knots, n, x):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The number of the ``n`` ascending ``knots`` below ``x`` (the segment of ``x``)."""
+    i = 0
+    while i < n and x > knots[i]:
+        i += 1
+    return i
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+def _dist(lo_s, hi_s, lo_v, hi_v, ts, s, v, raw, vp, ap, rawp, Dv, Dp):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The distances ``Dv`` (5,) of a state to its regime's boundaries (the knots ``lo_s``,
+    ``hi_s`` of ``s`` and ``lo_v``, ``hi_v`` of ``v`` bounding its segments, ``∓_FAR`` if
+    none; the tire's contact on side ``ts``: +1 on, -1 off, 0 linear), positive inside, and
+    their rates ``Dp``; ``vp``, ``ap``, ``rawp``: the rates of ``s``, ``v`` and the raw
+    contact force ``raw``. Absent boundaries are ``_FAR`` away at rate 0."""
+    Dv[0] = s - lo_s
+    Dp[0] = vp if lo_s > -_FAR else 0.0
+    Dv[1] = hi_s - s
+    Dp[1] = -vp if hi_s < _FAR else 0.0
+    Dv[2] = v - lo_v
+    Dp[2] = ap if lo_v > -_FAR else 0.0
+    Dv[3] = hi_v - v
+    Dp[3] = -ap if hi_v < _FAR else 0.0
+    Dv[4] = ts * raw if ts != 0.0 else _FAR
+    Dp[4] = ts * rawp
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+def _first_root(d0, p0, d1, p1, h):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The first ``t`` in ``[0, 1]`` (fraction of ``h``) where the cubic Hermite interpolant of
+    values ``d0 >= 0, d1`` and slopes ``p0, p1`` reaches 0, 2.0 if it stays above: its monotone
+    pieces between the roots of its derivative, the first that ends at or below 0 searched by
+    regula falsi (Illinois) to 1e-14 of its scale (a root's error enters the result at second
+    order: the element forces are continuous)."""
+    c3 = 2.0 * (d0 - d1) + h * (p0 + p1)
+    c2 = 3.0 * (d1 - d0) - h * (2.0 * p0 + p1)
+    c1 = h * p0
+    if d0 <= 0.0:
+        # on the boundary: leaving at once if the first nonzero derivative points outside
+        lead = c1 if c1 != 0.0 else (c2 if c2 != 0.0 else c3)
+        if lead <= 0.0:
+            return 0.0
+    # the critical points in (0, 1): 3 c3 t^2 + 2 c2 t + c1 = 0
+    e1 = 2.0
+    e2 = 2.0
+    qa = 3.0 * c3
+    if qa != 0.0:
+        disc = c2 * c2 - qa * c1
+        if disc >= 0.0:
+            sq = np.sqrt(disc)
+            r1 = (-c2 - sq) / qa
+            r2 = (-c2 + sq) / qa
+            e1, e2 = min(r1, r2), max(r1, r2)
+    elif c2 != 0.0:
+        e1 = -c1 / (2.0 * c2)
+    lo = 0.0
+    glo = d0
+    for j in range(3):
+        hi = e1 if j == 0 else (e2 if j == 1 else 1.0)
+        if hi <= lo or hi > 1.0:
+            continue
+        ghi = ((c3 * hi + c2) * hi + c1) * hi + d0
+        if ghi <= 0.0:
+            a, fa, bb, fb = lo, glo, hi, ghi
+            side = 0
+            tol = 1.0e-14 * (abs(d0) + abs(d1) + h * (abs(p0) + abs(p1)))
+            for _ in range(60):
+                if bb - a <= 1.0e-13 or fa - fb <= tol:
+                    break
+                t = (a * fb - bb * fa) / (fb - fa)
+                if not (t > a and t < bb):
+                    t = 0.5 * (a + bb)
+                ft = ((c3 * t + c2) * t + c1) * t + d0
+                if abs(ft) <= tol:
+                    return t
+                if ft <= 0.0:
+                    bb, fb = t, ft
+                    if side == -1:
+                        fa *= 0.5
+                    side = -1
+                else:
+                    a, fa = t, ft
+                    if side == 1:
+                        fb *= 0.5
+                    side = 1
+            return bb
+        lo = hi
+        glo = ghi
+    return 2.0
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _regime_info(r, b, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, out, E, E2, z, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Regime ``r`` of variant ``b`` into ``out`` (N_RC + N_INFO,): its exact step
+    (:func:`_regime_coef`), then ``K, C, F0, k2t, T0``, the margin factor ``h·(h·ρ)³/24``, the
+    knots bounding its segments ``s_lo, s_hi, v_lo, v_hi`` (``∓_FAR`` if none), the tire's side
+    ``ts`` (+1 on, -1 off, 0 linear) with ``tfar`` (``_FAR`` for the linear tire) and ``ρ``."""
+    iT = r % nT
+    iD = (r // nT) % nD
+    iS = r // (nT * nD)
+    nsk = sk.shape[1]
+    ndk = dk.shape[1]
+    im1, im2, k2, W = var[b, 0], var[b, 1], var[b, 3], var[b, 4]
+    K = var[b, 2] + sK[b, iS]
+    C = dC[b, iD]
+    F0 = sF[b, iS] + dF[b, iD]
+    k2t = 0.0 if iT == 1 else k2
+    T0 = -W if iT == 1 else 0.0
+    rho = np.sqrt((K + k2t) * (im1 + im2)) + C * (im1 + im2)
+    _regime_coef(K, C, F0, k2t, T0, im1, im2, rho, h, out, E, E2, z, T, D)
+    hr = h * rho
+    out[N_RC + 0] = K
+    out[N_RC + 1] = C
+    out[N_RC + 2] = F0
+    out[N_RC + 3] = k2t
+    out[N_RC + 4] = T0
+    out[N_RC + 5] = h * hr * hr * hr / 24.0
+    out[N_RC + 6] = sk[b, iS - 1] if iS > 0 else -_FAR
+    out[N_RC + 7] = sk[b, iS] if iS < nsk else _FAR
+    out[N_RC + 8] = dk[b, iD - 1] if iD > 0 else -_FAR
+    out[N_RC + 9] = dk[b, iD] if iD < ndk else _FAR
+    out[N_RC + 10] = (-1.0 if iT == 1 else 1.0) if unilateral else 0.0
+    out[N_RC + 11] = 0.0 if unilateral else _FAR
+    out[N_RC + 12] = rho
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The regime of a state of variant ``b`` at road height ``u``."""
+    iS = _segment(sk[b], sk.shape[1], x0 - x1)
+    iD = _segment(dk[b], dk.shape[1], x2 - x3)
+    iT = 1 if (unilateral and var[b, 4] + var[b, 3] * (u - x1) <= 0.0) else 0
+    return (iS * nD + iD) * nT + iT
+
+
+# The lane buffer ``L``: one flat array of rows of LANES values (row ``r`` of lane ``j`` at
+# ``r * LANES + j``), so that LLVM sees the rows' constant distances, proves the lane loops
+# free of aliasing and vectorizes them. Its rows:
+_X = 0  # the state (4)
+_XN = 4  # the exact step's end state (4)
+_Y = 8  # the outputs at the sample (NY)
+_OK = 8 + NY  # 1.0 where the step stayed in its regime
+_U0 = _OK + 1  # the road height at the sample
+_U1 = _OK + 2  # the road height at the next sample
+_V = _OK + 3  # var (7)
+_CUR = _V + 7  # the lane's regime: its RC row (N_RC + N_INFO)
+_R = _CUR + N_RC + N_INFO  # max, min, sum of squares of the outputs (3 N_OUT)
+_I = _R + 3 * N_OUT  # first sample of the max and min (2 N_OUT), as floats
+_CNT = _I + 2 * N_OUT  # airborne, bump, rebound, event counts (4), as floats
+N_ROWS: Final[int] = _CNT + 4
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _enter(  # type: ignore[no-untyped-def]
+    j,
+    b,
+    x0,
+    x1,
+    x2,
+    x3,
+    u,
+    nT,
+    nD,
+    var,
+    sk,
+    sK,
+    sF,
+    dk,
+    dC,
+    dF,
+    unilateral,
+    h,
+    RC,
+    have,
+    L,
+    E,
+    E2,
+    z,
+    T,
+    D,
+):  # pragma: no cover - compiled
+    """Lane ``j`` (variant ``b``) at a state found otherwise than by its regime's exact step:
+    the state, its regime (coefficients computed on first use into ``RC[j]``) copied into the
+    lane's ``_CUR`` rows, its outputs at the sample into its ``_Y`` rows (:data:`NY`)."""
+    W = LANES
+    r = _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u)
+    if not have[j, r]:
+        _regime_info(r, b, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, RC[j, r],
+                     E, E2, z, T, D)  # fmt: skip
+        have[j, r] = True
+    for q in range(N_RC + N_INFO):
+        L[(_CUR + q) * W + j] = RC[j, r, q]
+    s = x0 - x1
+    v = x2 - x3
+    f = RC[j, r, N_RC] * s + RC[j, r, N_RC + 1] * v + RC[j, r, N_RC + 2]
+    tf = RC[j, r, N_RC + 3] * (u - x1) + RC[j, r, N_RC + 4]
+    a1 = -f * var[b, 0]
+    L[(_X + 0) * W + j] = x0
+    L[(_X + 1) * W + j] = x1
+    L[(_X + 2) * W + j] = x2
+    L[(_X + 3) * W + j] = x3
+    L[(_Y + 0) * W + j] = a1
+    L[(_Y + 1) * W + j] = tf
+    L[(_Y + 2) * W + j] = s
+    L[(_Y + 3) * W + j] = x1 - u
+    L[(_Y + 4) * W + j] = var[b, 4] + tf
+    L[(_Y + 5) * W + j] = v
+    L[(_Y + 6) * W + j] = f
+    L[(_Y + 7) * W + j] = a1 - (f + tf) * var[b, 1]
+    L[(_Y + 8) * W + j] = var[b, 4] + var[b, 3] * (u - x1)
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _lane_step(L, nw, inv_h, h3):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Every lane's exact step in its regime, the end's outputs (in place of the start's: an
+    event lane's are rewritten by :func:`_enter`), and whether the step stayed in the regime
+    (``_OK``): the end inside, every boundary's Bézier control points above the margin (module
+    docstring). Loops over ``nw`` (= LANES, a run-time value so that LLVM vectorizes them
+    rather than unrolls)."""
+    W = LANES
+    for j in range(nw):
+        x0, x1 = L[_X * W + j], L[(_X + 1) * W + j]
+        x2, x3 = L[(_X + 2) * W + j], L[(_X + 3) * W + j]
+        u0, u1 = L[_U0 * W + j], L[_U1 * W + j]
+        c = _CUR * W + j
+        # the rows of Φ (CUR rows 0-15), γ0 (16-19), γ1 (20-23), δ (24-27)
+        n0 = (L[c] * x0 + L[c + W] * x1) + (L[c + 2 * W] * x2 + L[c + 3 * W] * x3)
+        n1 = (L[c + 4 * W] * x0 + L[c + 5 * W] * x1) + (L[c + 6 * W] * x2 + L[c + 7 * W] * x3)
+        n2 = (L[c + 8 * W] * x0 + L[c + 9 * W] * x1) + (L[c + 10 * W] * x2 + L[c + 11 * W] * x3)
+        n3 = (L[c + 12 * W] * x0 + L[c + 13 * W] * x1) + (L[c + 14 * W] * x2 + L[c + 15 * W] * x3)
+        n0 += L[c + 16 * W] * u0 + L[c + 20 * W] * u1 + L[c + 24 * W]
+        n1 += L[c + 17 * W] * u0 + L[c + 21 * W] * u1 + L[c + 25 * W]
+        n2 += L[c + 18 * W] * u0 + L[c + 22 * W] * u1 + L[c + 26 * W]
+        n3 += L[c + 19 * W] * u0 + L[c + 23 * W] * u1 + L[c + 27 * W]
+        L[_XN * W + j] = n0
+        L[(_XN + 1) * W + j] = n1
+        L[(_XN + 2) * W + j] = n2
+        L[(_XN + 3) * W + j] = n3
+        im1, im2 = L[_V * W + j], L[(_V + 1) * W + j]
+        k2, Wt = L[(_V + 3) * W + j], L[(_V + 4) * W + j]
+        ci = (_CUR + N_RC) * W + j
+        s1 = n0 - n1
+        v1 = n2 - n3
+        f1 = L[ci] * s1 + L[ci + W] * v1 + L[ci + 2 * W]
+        tf1 = L[ci + 3 * W] * (u1 - n1) + L[ci + 4 * W]
+        a11 = -f1 * im1
+        raw1 = Wt + k2 * (u1 - n1)
+        du = (u1 - u0) * inv_h
+        ar1 = a11 - (f1 + tf1) * im2
+        y = _Y * W + j
+        s, v, raw, ar0 = L[y + 2 * W], L[y + 5 * W], L[y + 8 * W], L[y + 7 * W]
+        L[y] = a11
+        L[y + W] = tf1
+        L[y + 2 * W] = s1
+        L[y + 3 * W] = n1 - u1
+        L[y + 4 * W] = Wt + tf1
+        L[y + 5 * W] = v1
+        L[y + 6 * W] = f1
+        L[y + 7 * W] = ar1
+        L[y + 8 * W] = raw1
+        # the boundaries: stop knots (rate v), damper knots (rate ar), the tire (rate gr)
+        gr0 = k2 * (du - x3)
+        gr1 = k2 * (du - n3)
+        mu = L[ci + 5 * W]
+        s_lo, s_hi = L[ci + 6 * W], L[ci + 7 * W]
+        v_lo, v_hi = L[ci + 8 * W], L[ci + 9 * W]
+        ts, tfar = L[ci + 10 * W], L[ci + 11 * W]
+        ms = mu * (abs(v) + abs(v1))
+        ma = mu * (abs(ar0) + abs(ar1))
+        g0 = ts * raw + tfar
+        g1 = ts * raw1 + tfar
+        gp0 = ts * gr0
+        gp1 = ts * gr1
+        mt = mu * (abs(gp0) + abs(gp1))
+        ok = (
+            (s1 > s_lo) & (s1 < s_hi) & (v1 > v_lo) & (v1 < v_hi) & (g1 > 0.0)
+            & (s - s_lo + h3 * v > ms) & (s1 - s_lo - h3 * v1 > ms)
+            & (s_hi - s - h3 * v > ms) & (s_hi - s1 + h3 * v1 > ms)
+            & (v - v_lo + h3 * ar0 > ma) & (v1 - v_lo - h3 * ar1 > ma)
+            & (v_hi - v - h3 * ar0 > ma) & (v_hi - v1 + h3 * ar1 > ma)
+            & (g0 + h3 * gp0 > mt) & (g1 - h3 * gp1 > mt)
+        )  # fmt: skip
+        L[_OK * W + j] = 1.0 if ok else 0.0
+    for q in range(4):
+        for j in range(nw):
+            o = L[_OK * W + j] != 0.0
+            L[(_X + q) * W + j] = L[(_XN + q) * W + j] if o else L[(_X + q) * W + j]
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _lane_reduce(L, nw, k):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Fold every lane's outputs at sample ``k`` into its extremes, first indices, sums of
+    squares and counts (loops as :func:`_lane_step`'s)."""
+    W = LANES
+    kf = float(k)
+    for q in range(N_OUT):
+        for j in range(nw):
+            y = L[(_Y + q) * W + j]
+            m = L[(_R + q) * W + j]
+            L[(_I + q) * W + j] = kf if y > m else L[(_I + q) * W + j]
+            L[(_R + q) * W + j] = max(m, y)
+            m = L[(_R + N_OUT + q) * W + j]
+            L[(_I + N_OUT + q) * W + j] = kf if y < m else L[(_I + N_OUT + q) * W + j]
+            L[(_R + N_OUT + q) * W + j] = min(m, y)
+            L[(_R + 2 * N_OUT + q) * W + j] += y * y
+    for j in range(nw):
+        L[_CNT * W + j] += 1.0 if L[(_Y + 8) * W + j] < 0.0 else 0.0
+        s = L[(_Y + 2) * W + j]
+        L[(_CNT + 1) * W + j] += 1.0 if s < L[(_V + 5) * W + j] else 0.0
+        L[(_CNT + 2) * W + j] += 1.0 if s > L[(_V + 6) * W + j] else 0.0
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def regime_kernel(  # type: ignore[no-untyped-def]
+    c_lo,
+    c_hi,
+    var,
+    sk,
+    sK,
+    sF,
+    dk,
+    dC,
+    dF,
+    unilateral,
+    row,
+    scale,
+    road,
+    dt,
+    do_env,
+    do_hist,
+    hist_slot,
+    red_f,
+    red_i,
+    counts,
+    env_f,
+    env_i,
+    hist,
+):  # pragma: no cover - compiled
+    """Run the lane chunks ``c_lo <= c < c_hi`` (variants ``c·LANES`` on). Per variant ``var``
+    (B, 7) = ``1/m1, 1/m2, k1, k2, W``, ``-`` the bump stop's clearance and the rebound
+    stop's (``∓inf`` without); the stops' segments on ``s``: ascending knots ``sk``
+    (B, nS - 1), slopes ``sK`` and hinge constants ``sF`` (B, nS) (their part of ``F`` is
+    ``sK·s + sF``); the damper's on ``v``: ``dk`` (B, nD - 1), ``dC``, ``dF`` (B, nD);
+    ``unilateral`` the tire. Results as :func:`app.engine.nonlinear._kernel.nonlinear_kernel`'s
+    (``red_f``, ``red_i``, ``counts`` with a fourth column, if there, of the event steps; the
+    histories ``hist`` with slots ``hist_slot``), the envelopes ``env_f`` / ``env_i`` (10, N) of
+    these variants only (the first variant attaining each).
+
+    The exact steps of all lanes are vector loops (:func:`_lane_step`); the lanes whose step
+    left its regime then take their event step one by one (a lane past the batch's end repeats
+    the last variant, its results unused)."""
+    W = LANES
+    nw = min(LANES, road.shape[0] * LANES)  # = LANES, as a run-time value
+    B = var.shape[0]
+    N = road.shape[1]
+    nD = dk.shape[1] + 1
+    nT = 2 if unilateral else 1
+    n_reg = (sk.shape[1] + 1) * nD * nT
+    h = dt
+    inv_h = 1.0 / dt
+    h3 = dt / 3.0
+    if do_env:
+        for q in range(N_OUT):
+            for k in range(N):
+                env_f[q, k] = -np.inf
+                env_f[N_OUT + q, k] = np.inf
+                env_i[q, k] = -1
+                env_i[N_OUT + q, k] = -1
+    RC = np.empty((W, n_reg, N_RC + N_INFO))
+    have = np.zeros((W, n_reg), dtype=np.bool_)
+    L = np.zeros(N_ROWS * W)
+    bs = np.empty(W, dtype=np.int64)
+    E = np.empty((7, 7))
+    E2 = np.empty((7, 7))
+    z = np.empty(7)
+    T = np.empty(7)
+    Dd = np.empty(7)
+    D0 = np.empty(5)
+    P0 = np.empty(5)
+    D1 = np.empty(5)
+    P1 = np.empty(5)
+    for c in range(c_lo, c_hi):
+        b0 = c * W
+        nv = min(W, B - b0)
+        for j in range(W):
+            b = b0 + min(j, nv - 1)
+            bs[j] = b
+            for q in range(7):
+                L[(_V + q) * W + j] = var[b, q]
+            for r in range(n_reg):
+                have[j, r] = False
+            u0 = scale[b] * road[row[b], 0]
+            L[_U0 * W + j] = u0
+            for q in range(N_OUT):
+                L[(_R + q) * W + j] = -np.inf
+                L[(_R + N_OUT + q) * W + j] = np.inf
+                L[(_R + 2 * N_OUT + q) * W + j] = 0.0
+            for q in range(2 * N_OUT):
+                L[(_I + q) * W + j] = 0.0
+            for q in range(4):
+                L[(_CNT + q) * W + j] = 0.0
+            _enter(j, b, u0, u0, 0.0, 0.0, u0, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral,
+                   h, RC, have, L, E, E2, z, T, Dd)  # fmt: skip
+        for k in range(N):
+            _lane_reduce(L, nw, k)
+            if do_hist:
+                for o in range(N_OUT + 1):
+                    sl = hist_slot[o]
+                    if sl >= 0:
+                        for j in range(nv):
+                            hist[sl, b0 + j, k] = L[(_Y + o) * W + j]
+            if do_env:
+                for o in range(N_OUT):
+                    for j in range(nv):
+                        y = L[(_Y + o) * W + j]
+                        if y > env_f[o, k]:
+                            env_f[o, k] = y
+                            env_i[o, k] = b0 + j
+                        if y < env_f[N_OUT + o, k]:
+                            env_f[N_OUT + o, k] = y
+                            env_i[N_OUT + o, k] = b0 + j
+            if k == N - 1:
+                break
+            for j in range(W):
+                L[_U1 * W + j] = scale[bs[j]] * road[row[bs[j]], k + 1]
+            _lane_step(L, nw, inv_h, h3)
+            for j in range(W):
+                if L[_OK * W + j] == 0.0:
+                    b = bs[j]
+                    L[(_CNT + 3) * W + j] += 1.0
+                    x0, x1, x2, x3 = _event_step(
+                        b, L[_X * W + j], L[(_X + 1) * W + j], L[(_X + 2) * W + j],
+                        L[(_X + 3) * W + j], L[_XN * W + j], L[(_XN + 1) * W + j],
+                        L[(_XN + 2) * W + j], L[(_XN + 3) * W + j], L[_U0 * W + j],
+                        L[_U1 * W + j], h, var, sk, sK, sF, dk, dC, dF, unilateral, z, T, Dd,
+                        D0, P0, D1, P1,
+                    )  # fmt: skip
+                    _enter(j, b, x0, x1, x2, x3, L[_U1 * W + j], nT, nD, var, sk, sK, sF, dk,
+                           dC, dF, unilateral, h, RC, have, L, E, E2, z, T, Dd)  # fmt: skip
+            for j in range(W):
+                L[_U0 * W + j] = L[_U1 * W + j]
+        for j in range(nv):
+            b = b0 + j
+            for q in range(3 * N_OUT):
+                red_f[b, q] = L[(_R + q) * W + j]
+            for q in range(2 * N_OUT):
+                red_i[b, q] = int(L[(_I + q) * W + j])
+            for q in range(counts.shape[1]):
+                counts[b, q] = int(L[(_CNT + q) * W + j])
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+def _event_step(  # type: ignore[no-untyped-def]
+    b,
+    x0,
+    x1,
+    x2,
+    x3,
+    e0,
+    e1,
+    e2,
+    e3,
+    u0,
+    u1,
+    h,
+    var,
+    sk,
+    sK,
+    sF,
+    dk,
+    dC,
+    dF,
+    unilateral,
+    z,
+    T,
+    Dd,
+    D0,
+    P0,
+    D1,
+    P1,
+):  # pragma: no cover - compiled
+    """The interval ``[0, h]`` from state ``x`` in pieces: each piece in its regime by Taylor
+    series, cut at the first boundary its cubic Hermite interpolant reaches (module docstring).
+    ``e``: the end of the first piece, the exact step in the start regime. Returns the state at
+    ``h``."""
+    im1, im2, k1, k2, W = var[b, 0], var[b, 1], var[b, 2], var[b, 3], var[b, 4]
+    nsk = sk.shape[1]
+    ndk = dk.shape[1]
+    du = (u1 - u0) / h
+    t = 0.0
+    s = x0 - x1
+    v = x2 - x3
+    raw = W + k2 * (u0 - x1)
+    iS = _segment(sk[b], nsk, s)
+    iD = _segment(dk[b], ndk, v)
+    iT = 1 if (unilateral and raw <= 0.0) else 0
+    y0, y1, y2, y3 = x0, x1, x2, x3
+    piece = 0
+    for piece in range(MAX_PIECES):
+        sigma = h - t
+        if sigma <= 0.0:
+            break
+        K = k1 + sK[b, iS]
+        Cr = dC[b, iD]
+        F0 = sF[b, iS] + dF[b, iD]
+        k2t = 0.0 if iT == 1 else k2
+        T0 = -W if iT == 1 else 0.0
+        rho = np.sqrt((K + k2t) * (im1 + im2)) + Cr * (im1 + im2)
+        ut = u0 + du * t
+        # the piece's start: distances (clipped at 0: the state is in this regime)
+        s = y0 - y1
+        v = y2 - y3
+        raw = W + k2 * (ut - y1)
+        f = K * s + Cr * v + F0
+        tf = k2t * (ut - y1) + T0
+        ar = -f * im1 - (f + tf) * im2
+        lo_s = sk[b, iS - 1] if iS > 0 else -_FAR
+        hi_s = sk[b, iS] if iS < nsk else _FAR
+        lo_v = dk[b, iD - 1] if iD > 0 else -_FAR
+        hi_v = dk[b, iD] if iD < ndk else _FAR
+        ts = (-1.0 if iT == 1 else 1.0) if unilateral else 0.0
+        _dist(lo_s, hi_s, lo_v, hi_v, ts, s, v, raw, v, ar, k2 * (du - y3), D0, P0)
+        for q in range(5):
+            D0[q] = max(D0[q], 0.0)
+        if piece == 0:
+            z[0], z[1], z[2], z[3] = e0, e1, e2, e3
+        else:
+            z[0], z[1], z[2], z[3], z[4], z[5], z[6] = y0, y1, y2, y3, ut, du, 1.0
+            _taylor(K, Cr, F0, k2t, T0, im1, im2, rho, z, sigma, T, Dd)
+        # the piece's end in the same regime
+        s1 = z[0] - z[1]
+        v1 = z[2] - z[3]
+        raw1 = W + k2 * (u1 - z[1])
+        f1 = K * s1 + Cr * v1 + F0
+        tf1 = k2t * (u1 - z[1]) + T0
+        ar1 = -f1 * im1 - (f1 + tf1) * im2
+        _dist(lo_s, hi_s, lo_v, hi_v, ts, s1, v1, raw1, v1, ar1, k2 * (du - z[3]), D1, P1)
+        # the first boundary reached in the piece
+        t_hit = 2.0
+        q_hit = -1
+        for q in range(5):
+            if D0[q] >= _FAR:
+                continue
+            if (
+                D1[q] > 0.0
+                and D0[q] + sigma * P0[q] / 3.0 > 0.0
+                and D1[q] - sigma * P1[q] / 3.0 > 0.0
+            ):
+                continue
+            tq = _first_root(D0[q], P0[q], D1[q], P1[q], sigma)
+            if tq > 1.0 and D1[q] <= 0.0:
+                tq = 1.0  # the end is outside but the interpolant says not: cut at the end
+            if tq < t_hit:
+                t_hit = tq
+                q_hit = q
+        if q_hit < 0 or piece == MAX_PIECES - 1:
+            y0, y1, y2, y3 = z[0], z[1], z[2], z[3]
+            break
+        tau = t_hit * sigma
+        if tau > 1.0e-12 * h:
+            z[0], z[1], z[2], z[3], z[4], z[5], z[6] = y0, y1, y2, y3, ut, du, 1.0
+            _taylor(K, Cr, F0, k2t, T0, im1, im2, rho, z, tau, T, Dd)
+            y0, y1, y2, y3 = z[0], z[1], z[2], z[3]
+            t = t + tau if t_hit < 1.0 else h
+        # across the boundary reached
+        if q_hit == 0:
+            iS -= 1
+        elif q_hit == 1:
+            iS += 1
+        elif q_hit == 2:
+            iD -= 1
+        elif q_hit == 3:
+            iD += 1
+        else:
+            iT = 1 - iT
+    return y0, y1, y2, y3
