@@ -4,7 +4,22 @@ The paper car (m1 in [280.35, 342.65] kg, k2 in [1.35e5, 1.65e5] N/m, m2 = 28 kg
 N/m) with every element active: a unilateral tire, a bilinear damper (1500 / 4500 N·s/m), the
 ADAMS/Car stop table in bump (40 mm clearance) and rebound (25 mm), on an ISO 8608 class-E
 road (G0 = 4096e-6 m³, w = 2) at 20 m/s, 10 s at dt = 1 ms (N = 10^4 samples); extremes of the
-five outputs and the airborne / stop shares. One thread.
+five outputs and the airborne / stop shares. One thread; throughputs from the best of
+``--repeats`` calls' CPU time of that thread (``time.thread_time``: the machine is shared), the
+wall time printed too, with the load average.
+
+The kernel (:mod:`app.engine.nonlinear._regime`) takes each interval's exact step of the lane's
+regime (the elements are piecewise linear) and integrates the ~5 % of *event* intervals, where
+a knot is crossed, in pieces by Taylor series; its error against ``solve_ivp`` is 1e-11 to
+9e-10 of each output's range (tests/test_nonlinear.py).
+
+Measured (2 shared CPUs, load average 1.7; the first call compiles in 11-17 s, 0.2 s from the
+cache): ``nonlinear_sims_per_s_per_core=2121.3 ratio_vs_linear=0.1591``, 5.0 % event intervals,
+``ratio_vs_solve_ivp=16290`` (solve_ivp 0.13/s); the linear kernel 13,331/s in the same run
+(other runs: 2,000-2,260/s, ratios 0.15-0.16). The RK4 kernel this replaced: 310/s against the
+linear kernel's 13,565/s at a load of 1.0 (``ratio_vs_linear=0.0228``; 560/s when the linear
+kernel did ~40,000/s), its first call 86 s (57 s idle). Below the 10,000/s of
+issue 23: about 6,400/s when the linear kernel does 40,000/s, if the ratio holds.
 
 Compared, in the same run, with
 * the linear kernel (:func:`app.engine.simulate.simulate`) on the same batch and road (the
@@ -20,6 +35,7 @@ The last line is ``nonlinear_sims_per_s_per_core=<float> ratio_vs_linear=<float>
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -106,24 +122,36 @@ def main() -> None:
         bump_stop=Stop(BUMP),
         rebound_stop=Stop(REBOUND),
     )
+    t0 = time.perf_counter()
     simulate_nonlinear(params, road[:50], DT, el, threads=1)  # compile outside the timing
+    print(f"first call (numba compile or cache load): {time.perf_counter() - t0:.1f} s")
     simulate(params, road[:50], DT, threads=1)
-    res = simulate_nonlinear(params, road, DT, el, threads=1)
+    stats: dict[str, NDArray[np.float64]] = {}
+    res = simulate_nonlinear(params, road, DT, el, threads=1, stats=stats)
     assert res.fractions is not None
     shares = {k: float(np.mean(v)) for k, v in res.fractions.items()}
     print(
         f"road class E at {V:g} m/s, {N_STEPS} steps; mean shares of the duration: "
         + ", ".join(f"{k} {v:.3f}" for k, v in shares.items())
+        + f"; intervals stepped in pieces (events) {float(np.mean(stats['event_fraction'])):.4f}"
     )
     assert all(v > 0.0 for v in shares.values()), "the road must engage every element"
-    best_nl, med_nl = best_and_median(
-        lambda: simulate_nonlinear(params, road, DT, el, threads=1), args.repeats
-    )
-    best_lin, med_lin = best_and_median(lambda: simulate(params, road, DT, threads=1), args.repeats)
-    nl = args.batch / best_nl
-    lin = args.batch / best_lin
-    print(f"nonlinear: B={args.batch} best {best_nl:.3f} s (median {med_nl:.3f} s): {nl:,.0f}/s")
-    print(f"linear:    B={args.batch} best {best_lin:.3f} s (median {med_lin:.3f} s): {lin:,.0f}/s")
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
+    timings = {}
+    for clock_name, clock in (("CPU", time.thread_time), ("wall", time.perf_counter)):
+        best_nl, med_nl = best_and_median(
+            lambda: simulate_nonlinear(params, road, DT, el, threads=1), args.repeats, clock
+        )
+        best_lin, med_lin = best_and_median(
+            lambda: simulate(params, road, DT, threads=1), args.repeats, clock
+        )
+        timings[clock_name] = (args.batch / best_nl, args.batch / best_lin)
+        for name, best, med in (("nonlinear", best_nl, med_nl), ("linear", best_lin, med_lin)):
+            print(
+                f"{name:9s} ({clock_name} time): B={args.batch} best {best:.3f} s "
+                f"(median {med:.3f} s): {args.batch / best:,.0f}/s"
+            )
+    nl, lin = timings["CPU"]
     t0 = time.perf_counter()
     for b in range(args.naive):
         peak = naive_one(float(params.m1[b]), float(params.k2[b]), road)

@@ -652,3 +652,12 @@ def test_a_linear_ride_model_counts_its_lift_off_beside_the_weighted_rms() -> No
             got.fractions[f"{corner}_airborne"], share, atol=2.0 / h.shape[1]
         )
     assert lifted
+
+
+def test_weighted_statistics_with_ride_elements_are_refused_naming_them() -> None:
+    for name in ("weighted_rms", "vibration_total"):
+        data = _half_car_spec()
+        data["analysis"]["statistics"] = ["extremes", name]
+        data["outputs"] = ["acceleration", "seat_acceleration", "front_contact_force"]
+        with pytest.raises(ValueError, match=rf"{name}.*nonlinear elements model\.front\.tire"):
+            parse_spec(data)

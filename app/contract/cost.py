@@ -171,6 +171,11 @@ substeps on 4 to 8 degrees of freedom against the exact linear step; a nonlinear
 them at every sample): about 100 times for the full car on a road that engages the stops 5 % of
 the time, 190 (full car) to 280 (half car) on the class-E road of
 benchmarks/bench_ride_nonlinear.py that keeps them engaged a quarter of the time."""
+NONLINEAR_WEIGHTED_STEP_COST: float = NONLINEAR_STEP_COST + 2.0
+"""The same with the ISO 2631-1 weighted acceleration: the W_k filter of the simulated
+acceleration samples (app.engine.nonlinear._weighted) costs about two linear quarter-car steps
+(67e6 filtered samples/s against the linear kernel's 1.4e8 steps/s, one thread, 256 variants of
+10,001 steps; the linear car's own weighted pass costs 4.5)."""
 KERNEL_SHARE_OF_SPECTRAL: float = 0.65
 """The same for a spectral evaluation (the bare statistics' 6.1e4 per second against the run's
 4e4)."""
@@ -437,7 +442,7 @@ def estimate_cost(spec: Spec) -> Cost:
         time_domain_parallel=max(1, td_parts),
         step_cost=(
             (
-                NONLINEAR_STEP_COST
+                (NONLINEAR_WEIGHTED_STEP_COST if weighted else NONLINEAR_STEP_COST)
                 if spec.model.type == "quarter_car"
                 else RIDE_NONLINEAR_STEP_FACTOR * model.step_cost
             )

@@ -364,12 +364,13 @@ class Spec(SpecModel):
                 "analysis.modes: the spectral mode is linear; the nonlinear elements "
                 f"{', '.join(elements)} need the time domain (modes 'history', 'envelope')"
             )
-        if elements:
+        if elements and self.model.type != "quarter_car":
+            # the ride models' nonlinear simulator has no ISO 2631-1 filters (the quarter car's has)
             for name in ("weighted_rms", "vibration_total"):
                 if name in self.analysis.statistics:
                     raise ValueError(
-                        f"analysis.statistics: {name!r} is not available with the nonlinear "
-                        f"elements {', '.join(elements)}"
+                        f"analysis.statistics: {name!r} is not available with the ride model's "
+                        f"nonlinear elements {', '.join(elements)}"
                     )
         if "spectral" in self.analysis.modes:
             if not isinstance(self.road, Iso8608RoadSpec):
