@@ -362,6 +362,55 @@ def test_linear_limit_is_the_linear_simulation(model: RideModelType) -> None:
         np.testing.assert_array_equal(res.argmax_time[o], ref.argmax_time[o])
 
 
+@pytest.mark.parametrize("model", [half_car(), full_car()], ids=lambda m: m.name)
+def test_regime_coefficients_are_the_linear_models_exact_steps(model: RideModelType) -> None:
+    """The kernel's regime steps (:func:`app.engine.ride._nlkernel.regime_coef`, a Taylor
+    series squared): every bilinear damper in compression, then every one in rebound, is the
+    exact FOH step of the linear model with those rates (scipy's expm in ``discretize``) and
+    its accelerations' rows, to 1e-12 of each block's largest entry; one damper in rebound
+    differs from both."""
+    from app.engine.ride._nlkernel import regime_coef
+    from app.engine.ride._nonlinear import _pack
+    from app.engine.ride._statespace import discretize, state_space
+    from app.engine.simulate import LANES
+
+    values = _values(model, np.array([1450.0]))
+    undamped = _without_damping(model, values)
+    corners = undamped.inputs  # type: ignore[attr-defined]
+    n, nc = undamped.n_dofs, undamped.n_inputs  # type: ignore[attr-defined]
+    n2, na = 2 * n, 2 * n + 2 * nc
+    els = _elements(model)
+    per_corner = [els["front" if c.startswith("front") else "rear"] for c in corners]
+    static = np.stack(
+        [undamped.static_force(f"tire_{c}", np.full(1, 9.81)) for c in corners], axis=1
+    )  # type: ignore[attr-defined]
+    P, lay, kn, nk, _, wd, _ = _pack(undamped, per_corner, [None] * nc, static, DT)  # type: ignore[arg-type]
+    cf = np.ascontiguousarray(np.repeat(P[0][:, None], LANES, axis=1))
+    KN = np.ascontiguousarray(np.repeat(kn[0][..., None], LANES, axis=-1))
+    scale = 2.0 if model.name == "half_car" else 1.0
+    got = {}
+    for r in (0, (1 << nc) - 1, 1):
+        out = np.empty(n2 * n2 + 2 * n2 * nc + n * (n2 + nc))
+        scratch = [np.empty((na, na)) for _ in range(4)]
+        regime_coef(cf, lay, KN, nk, wd, n, nc, 5, r, DT, out, *scratch)
+        got[r] = out
+    for r, side in ((0, 0), ((1 << nc) - 1, 1)):
+        rates = {f"model.{a}.c1": np.full(1, ELEMENTS[a][side] * scale) for a in ELEMENTS}
+        ss = state_space(model.build({**values, **rates}), ())  # type: ignore[arg-type]
+        disc = discretize(ss, DT)
+        out = got[r]
+        o0, o1, oa = n2 * n2, n2 * n2 + n2 * nc, n2 * n2 + 2 * n2 * nc
+        for mine, want in (
+            (out[:o0].reshape(n2, n2), disc.Ad[0]),
+            (out[o0:o1].reshape(n2, nc), disc.G0[0]),
+            (out[o1:oa].reshape(n2, nc), disc.G1[0]),
+            (out[oa:].reshape(n, n2 + nc)[:, :n2], ss.A[0, n:, :]),
+            (out[oa:].reshape(n, n2 + nc)[:, n2:], ss.Bu[0, n:, :]),
+        ):
+            np.testing.assert_allclose(mine, want, rtol=0.0, atol=1e-12 * np.abs(want).max())
+    assert np.abs(got[1] - got[0]).max() > 1e-6 and np.abs(got[1] - got[(1 << nc) - 1]).max() > 1e-6
+
+
 def test_results_do_not_depend_on_threads_or_batch() -> None:
     model = full_car()
     rng = np.random.default_rng(2)

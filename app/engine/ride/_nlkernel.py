@@ -17,8 +17,16 @@ knot sums), and the dynamic tire force ``T_c = max(k2·(ξ_c − z_wheel), lo_c)
 Integration per road sample interval and lane, as the quarter car's kernel
 (:mod:`app.engine.nonlinear._kernel`): the exact first-order-hold step of the linear model
 when the lane's dampers are linear and no stop or lift-off can be reached within the interval
-(a margin ``dt·(2|rate| + dt·(2|accel| + 100))`` on every gap), else ``n = ceil(dt·λ/θ)``
-classical RK4 substeps. A substep is up to three RK4 steps, each ending at the first predicted
+(a margin ``dt·(2|rate| + dt·(2|accel| + 100))`` on every gap). With bilinear dampers (a
+single knot at ``v = 0``) and nothing else in reach, the exact step of the *regime* of the
+dampers' velocity signs at the start (:func:`regime_coef`: per lane and regime, computed on
+the regime's first use in a chunk), kept if at the end every tire is on the road, every stop
+off, and every bilinear damper's velocity ``v_c`` kept its sign: the cubic Hermite interpolant
+of ``v_c`` from its values and accelerations at both ends has its Bézier control points on the
+start's side by the margin ``h·(|v_c'(0)| + |v_c'(h)|)·(h·λ)³/24`` (the test of
+:mod:`app.engine.nonlinear._regime`: an estimate of the interpolant's error, not a proof).
+Otherwise (and for the degressive and table dampers) ``n = ceil(dt·λ/θ)`` classical RK4
+substeps from the start. A substep is up to three RK4 steps, each ending at the first predicted
 kink over all corners in what remains of the substep (a damper knot, a degressive damper's
 ``v = 0``, lift-off or touch-down, a stop knot; the first zero of the switching function's
 quadratic extrapolation from its value, rate and acceleration at the step's start, linear for
@@ -33,6 +41,7 @@ or the thread count.
 
 from __future__ import annotations
 
+import math
 from typing import Final
 
 import numpy as np
@@ -187,6 +196,113 @@ def _crossing2(TAU, g, g1, g2, j):  # type: ignore[no-untyped-def]  # pragma: no
     TAU[j] = min(TAU[j], t)
 
 
+#: ``_THR[n]``: the largest ``x`` with ``x^n/n! <= 1.1e-16`` (a Taylor series of a matrix of
+#: norm ``x`` needs the first ``n`` with ``x <= _THR[n]`` terms).
+_THR = np.array(
+    [0.0] + [math.exp((math.log(1.1e-16) + math.lgamma(n + 1)) / n) for n in range(1, 41)]
+)
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def regime_coef(cf, lay, KN, nk, wd, n, nc, j, r, h, out, A, E, T, E2):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The exact first-order-hold step over ``h`` of lane ``j``'s model in the damper regime
+    ``r`` into ``out`` (n2² + 2·n2·nc + n·(n2 + nc): ``Φ`` row-major, then ``Γ0``, ``Γ1``
+    (n2, nc) row-major, then the accelerations' rows of ``A`` over ``[x, u]`` (n, n2 + nc)):
+    every tire on the road, no stop engaged, corner ``c``'s damper at the slope
+    ``ds0 + ds1`` if bit ``c`` of ``r`` is set (its velocity above its single knot at 0), else
+    ``ds0``. ``E = exp(h·A)`` of the augmented system ``[x, u, u']`` (``u`` the road inputs,
+    ``u'`` their constant rates) by its Taylor series at ``h/2^s`` (``‖h·A‖∞/2^s <= 1/2``, to
+    the term bound 1.1e-16), squared ``s`` times; ``A``, ``E``, ``T``, ``E2`` (na, na) scratch,
+    ``na = 2n + 2nc``."""
+    n2 = 2 * n
+    na = n2 + 2 * nc
+    oKR, oCR, oWS, oM, oK2, oDS = (
+        lay[L_KR], lay[L_CR], lay[L_WS], lay[L_MINV], lay[L_K2], lay[L_DS0],
+    )  # fmt: skip
+    for a in range(na):
+        for b in range(na):
+            A[a, b] = 0.0
+    for i in range(n):
+        A[i, n + i] = 1.0
+        for m in range(n):
+            A[n + i, m] = -cf[oKR + i * n + m, j]
+            A[n + i, n + m] = -cf[oCR + i * n + m, j]
+    for c in range(nc):
+        slope = cf[oDS + c, j]
+        if nk[c, 0] > 0 and (r >> c) & 1:
+            slope += KN[c, 1, 0, j]
+        for i in range(n):
+            wi = cf[oWS + c * n + i, j]
+            for m in range(n):
+                A[n + i, n + m] -= slope * wi * cf[oWS + c * n + m, j]
+        zw = wd[c]
+        A[n + zw, zw] -= cf[oK2 + c, j]
+        A[n + zw, n2 + c] += cf[oK2 + c, j]
+        A[n2 + c, n2 + nc + c] = 1.0
+    for i in range(n):
+        mi = cf[oM + i, j]
+        for b in range(na):
+            A[n + i, b] *= mi
+    # the accelerations' rows of A over [x, u] (the end's accelerations in the regime)
+    oa = n2 * n2 + 2 * n2 * nc
+    for i in range(n):
+        for b in range(n2 + nc):
+            out[oa + i * (n2 + nc) + b] = A[n + i, b]
+    nrm = 0.0
+    for a in range(na):
+        rs = 0.0
+        for b in range(na):
+            rs += abs(A[a, b])
+        nrm = max(nrm, rs)
+    s = 0
+    while h * nrm > 0.5 * 2.0**s and s < 60:
+        s += 1
+    hs = h / 2.0**s
+    hr = hs * nrm
+    n_terms = 1
+    while hr > _THR[n_terms] and n_terms < 40:
+        n_terms += 1
+    # E = Σ (hs·A)^k/k! (T the current term)
+    for a in range(na):
+        for b in range(na):
+            E[a, b] = 1.0 if a == b else 0.0
+            T[a, b] = E[a, b]
+    for k in range(1, n_terms + 1):
+        ck = hs / k
+        for a in range(na):
+            for b in range(na):
+                E2[a, b] = 0.0
+            for q in range(na):
+                t = T[a, q] * ck
+                if t != 0.0:
+                    for b in range(na):
+                        E2[a, b] += t * A[q, b]
+        for a in range(na):
+            for b in range(na):
+                T[a, b] = E2[a, b]
+                E[a, b] += E2[a, b]
+    for _ in range(s):
+        for a in range(na):
+            for b in range(na):
+                E2[a, b] = 0.0
+            for q in range(na):
+                t = E[a, q]
+                for b in range(na):
+                    E2[a, b] += t * E[q, b]
+        for a in range(na):
+            for b in range(na):
+                E[a, b] = E2[a, b]
+    inv_h = 1.0 / h
+    o0 = n2 * n2
+    o1 = o0 + n2 * nc
+    for a in range(n2):
+        for b in range(n2):
+            out[a * n2 + b] = E[a, b]
+        for c in range(nc):
+            out[o0 + a * nc + c] = E[a, n2 + c] - E[a, n2 + nc + c] * inv_h
+            out[o1 + a * nc + c] = E[a, n2 + nc + c] * inv_h
+
+
 @njit(cache=True, nogil=True, parallel=True, fastmath=_FASTMATH)
 def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
     P,
@@ -240,6 +356,12 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
     ows = 1 + 2 * sp[0]
     ows += 1 + 2 * sp[ows]
     oWS, oK2, oW, oUNI, _oIMS = lay[L_WS], lay[L_K2], lay[L_W], lay[L_UNI], lay[L_IMS]
+    na = n2 + 2 * nc
+    NR = 1 << nc
+    NCOEF = n2 * n2 + 2 * n2 * nc + n * (n2 + nc)
+    o_g0 = n2 * n2
+    o_g1 = o_g0 + n2 * nc
+    o_a = o_g1 + n2 * nc
     any_nl_damper = False
     for c in range(nc):
         any_nl_damper = any_nl_damper or nk[c, 0] > 0 or deg[c] != 0
@@ -282,6 +404,21 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
         R = np.empty((3 * ny, W))
         I = np.empty((2 * ny, W), dtype=np.int64)  # noqa: E741
         CNT = np.empty((3 * nc, W), dtype=np.int64)
+        # the regime steps: per lane and regime the exact step's coefficients (computed on
+        # the regime's first use in the chunk), the lanes' modes, regimes, start values
+        RC = np.empty((W, NR, NCOEF))
+        DONE = np.zeros((W, NR), dtype=np.int64)
+        AA = np.empty((na, na))
+        AE = np.empty((na, na))
+        AT = np.empty((na, na))
+        AE2 = np.empty((na, na))
+        MODE = np.zeros(W, dtype=np.int64)
+        RG = np.zeros(W, dtype=np.int64)
+        EL = np.zeros(W, dtype=np.int64)
+        RGOK = np.zeros(W, dtype=np.int64)
+        V0 = np.empty((nc, W))
+        QD = np.empty(n)
+        A0 = np.empty((nc, W))
         for ch in range(c_lo, c_hi):
             b0 = ch * W
             nv = min(W, B - b0)
@@ -311,6 +448,16 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
                     I[q, j] = 0
                 for q in range(3 * nc):
                     CNT[q, j] = 0
+                for r in range(NR):
+                    DONE[j, r] = 0
+                # whether the lane's dampers are linear on either side of v = 0 (linear or
+                # bilinear: a regime step applies)
+                okl = 1
+                for c in range(nc):
+                    knot0 = nk[c, 0] == 0 or KN[c, 0, 0, j] == 0.0
+                    if deg[c] != 0 or nk[c, 0] > 1 or cf[lay[L_DA] + c, j] != 0.0 or not knot0:
+                        okl = 0
+                RGOK[j] = okl
             for k in range(N):
                 kn1 = min(k + 1, N - 1)
                 for c in range(nc):
@@ -424,6 +571,7 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
                         )
                         lift = lift or (cf[oUNI + c, j] != 0.0 and raw - mt <= 0.0)
                     linear = cf[lay[L_LIN], j] != 0.0 and not near and not lift
+                    EL[j] = 1 if (not near and not lift) else 0
                     lam = cf[lay[L_LAM], j] + np.sqrt(kst_max)
                     ns = min(MAX_SUBSTEPS, max(1, int(np.ceil(dt * lam / theta))))
                     ns = 0 if linear else ns
@@ -431,6 +579,100 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
                     n_max = max(n_max, ns)
                     for q in range(n2):
                         X0[q, j] = X[q, j]
+                # the regime step: the lanes with a bilinear damper, no stop or lift-off in
+                # reach, take the exact step of the regime of their dampers' velocities' signs
+                # at the start; kept if every such velocity's cubic Hermite interpolant keeps
+                # its sign (the Bézier test of :mod:`app.engine.nonlinear._regime`), the end
+                # off the stops and on the road; else the RK4 substeps
+                n_reg = 0
+                for j in range(W):
+                    m_ = 1 if (NS[j] > 0 and EL[j] != 0 and RGOK[j] != 0) else 0
+                    MODE[j] = m_
+                    n_reg += m_
+                if n_reg > 0:
+                    for c in range(nc):
+                        for j in range(W):
+                            a = 0.0
+                            for tq in range(sp[ows + c * (n + 1)]):
+                                m = sp[ows + c * (n + 1) + 1 + tq]
+                                a += cf[oWS + c * n + m, j] * D1[n + m, j]
+                            V0[c, j] = V[c, j]
+                            A0[c, j] = a
+                    for j in range(W):
+                        if MODE[j] != 0:
+                            rr = 0
+                            for c in range(nc):
+                                if nk[c, 0] > 0 and V0[c, j] > 0.0:
+                                    rr += 1 << c
+                            RG[j] = rr
+                            if DONE[j, rr] == 0:
+                                regime_coef(
+                                    cf, lay, KN, nk, wd, n, nc, j, rr, dt, RC[j, rr], AA, AE, AT,
+                                    AE2,
+                                )  # fmt: skip
+                                DONE[j, rr] = 1
+                            for q in range(n2):
+                                x = 0.0
+                                for m in range(n2):
+                                    x += RC[j, rr, q * n2 + m] * X0[m, j]
+                                for c in range(nc):
+                                    x += (
+                                        RC[j, rr, o_g0 + q * nc + c] * U0[c, j]
+                                        + RC[j, rr, o_g1 + q * nc + c] * U1[c, j]
+                                    )
+                                X[q, j] = x
+                    h3 = dt / 3.0
+                    for j in range(W):
+                        if MODE[j] != 0:
+                            # the end's accelerations in the regime (its rows of A)
+                            rr = RG[j]
+                            for i2 in range(n):
+                                x = 0.0
+                                for m in range(n2):
+                                    x += RC[j, rr, o_a + i2 * (n2 + nc) + m] * X[m, j]
+                                for c in range(nc):
+                                    x += RC[j, rr, o_a + i2 * (n2 + nc) + n2 + c] * U1[c, j]
+                                QD[i2] = x
+                            hr = dt * cf[lay[L_LAM], j]
+                            mu = dt * hr * hr * hr / 24.0
+                            ok = True
+                            for c in range(nc):
+                                s1 = 0.0
+                                v1 = 0.0
+                                a1 = 0.0
+                                for tq in range(sp[ows + c * (n + 1)]):
+                                    m = sp[ows + c * (n + 1) + 1 + tq]
+                                    w = cf[oWS + c * n + m, j]
+                                    s1 += w * X[m, j]
+                                    v1 += w * X[n + m, j]
+                                    a1 += w * QD[m]
+                                # on the road and off the stops at the end
+                                raw = cf[oW + c, j] + cf[oK2 + c, j] * (U1[c, j] - X[wd[c], j])
+                                ok = ok and (cf[oUNI + c, j] == 0.0 or raw > 0.0)
+                                if nk[c, 1] > 0:
+                                    ok = ok and -s1 < KN[c, 2, 0, j]
+                                if nk[c, 2] > 0:
+                                    ok = ok and s1 < KN[c, 4, 0, j]
+                                if nk[c, 0] > 0:
+                                    sg = 1.0 if V0[c, j] > 0.0 else -1.0
+                                    v0 = sg * V0[c, j]
+                                    v1 = sg * v1
+                                    a0 = sg * A0[c, j]
+                                    a1 = sg * a1
+                                    ma = mu * (abs(a0) + abs(a1))
+                                    ok = (
+                                        ok and v0 > 0.0 and v1 > 0.0
+                                        and v0 + h3 * a0 > ma and v1 - h3 * a1 > ma
+                                    )  # fmt: skip
+                            if ok:
+                                NS[j] = 0
+                            else:
+                                MODE[j] = 0
+                                for q in range(n2):
+                                    X[q, j] = X0[q, j]
+                    n_max = 0
+                    for j in range(W):
+                        n_max = max(n_max, NS[j])
                 for i in range(n_max):
                     for j in range(W):
                         ns = NS[j]
@@ -543,7 +785,7 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
                             break
                 # the exact linear step for the lanes that took no substep
                 for j in range(W):
-                    if NS[j] == 0:
+                    if NS[j] == 0 and MODE[j] == 0:
                         for q in range(n2):
                             x = 0.0
                             for m in range(n2):
