@@ -13,7 +13,8 @@ Compared, in the same run, with :func:`app.engine.ride.simulate_ride` (the exact
 the linear model with the compression rates) on the same batch and road rows:
 ``ratio_vs_linear`` = nonlinear / linear throughput.
 
-Run: ``python benchmarks/bench_ride_nonlinear.py [--batch 128] [--repeats 3]``. The last line
+Run: ``python benchmarks/bench_ride_nonlinear.py [--batch 128] [--repeats 3] [--road-scale 1]``
+(``--road-scale 0.5``: a milder road, the elements engaged less often). The last line
 is ``full_car_nonlinear_sims_per_s_per_core=<f> full_ratio_vs_linear=<f>
 half_car_nonlinear_sims_per_s_per_core=<f> half_ratio_vs_linear=<f>``.
 """
@@ -76,11 +77,14 @@ def case(model: RideModelType, B: int) -> tuple[object, object, dict[str, Elemen
     return model.build(linear), model.build(undamped), elements
 
 
-def measure(model: RideModelType, B: int, repeats: int) -> tuple[float, float]:
-    """Nonlinear and linear simulations per second (one thread) of ``model``."""
+def measure(
+    model: RideModelType, B: int, repeats: int, road_scale: float = 1.0
+) -> tuple[float, float]:
+    """Nonlinear and linear simulations per second (one thread) of ``model`` (the road's
+    heights times ``road_scale``)."""
     lin_model, nl_model, elements = case(model, B)
     nc = len(model.corners)
-    road = class_e_rows(nc)
+    road = class_e_rows(nc) * road_scale
     index = np.arange(nc)[None, :].repeat(B, 0)
     outs = model.output_names
 
@@ -97,8 +101,8 @@ def measure(model: RideModelType, B: int, repeats: int) -> tuple[float, float]:
         for s in ("airborne", "bump_stop", "rebound_stop")
     }
     print(
-        f"{model.name}: road class E at {V:g} m/s, {N_STEPS} steps; mean shares of the "
-        "duration over the corners: " + ", ".join(f"{k} {v:.3f}" for k, v in shares.items())
+        f"{model.name}: road class E x {road_scale:g} at {V:g} m/s, {N_STEPS} steps; mean shares "
+        "of the duration over the corners: " + ", ".join(f"{k} {v:.3f}" for k, v in shares.items())
     )
     assert all(v > 0.0 for v in shares.values()), "the road must engage every element"
     best_nl, med_nl = best_and_median(nonlinear, repeats)
@@ -113,9 +117,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--batch", type=int, default=128)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--road-scale", type=float, default=1.0, help="the road's heights times")
     args = ap.parse_args()
-    full_nl, full_lin = measure(full_car(), args.batch, args.repeats)
-    half_nl, half_lin = measure(half_car(), args.batch, args.repeats)
+    full_nl, full_lin = measure(full_car(), args.batch, args.repeats, args.road_scale)
+    half_nl, half_lin = measure(half_car(), args.batch, args.repeats, args.road_scale)
     print(
         f"full_car_nonlinear_sims_per_s_per_core={full_nl:.1f} "
         f"full_ratio_vs_linear={full_nl / full_lin:.4f} "
