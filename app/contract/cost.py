@@ -165,6 +165,12 @@ KERNEL_SHARE_OF_STEP: float = 0.55
 NONLINEAR_STEP_COST: float = 25.0
 """The quarter car's kernel cost with nonlinear elements engaged, relative to the linear kernel
 (benchmarks/bench_nonlinear.py: its RK4 substeps against the exact linear step, ~25 times)."""
+RIDE_NONLINEAR_STEP_FACTOR: float = 150.0
+"""A ride model's kernel cost with nonlinear elements, relative to its own linear kernel (RK4
+substeps on 4 to 8 degrees of freedom against the exact linear step; a nonlinear damper takes
+them at every sample): about 100 times for the full car on a road that engages the stops 5 % of
+the time, 190 (full car) to 280 (half car) on the class-E road of
+benchmarks/bench_ride_nonlinear.py that keeps them engaged a quarter of the time."""
 NONLINEAR_WEIGHTED_STEP_COST: float = NONLINEAR_STEP_COST + 2.0
 """The same with the ISO 2631-1 weighted acceleration: the W_k filter of the simulated
 acceleration samples (app.engine.nonlinear._weighted) costs about two linear quarter-car steps
@@ -435,7 +441,11 @@ def estimate_cost(spec: Spec) -> Cost:
         items=tuple(items),
         time_domain_parallel=max(1, td_parts),
         step_cost=(
-            (NONLINEAR_WEIGHTED_STEP_COST if weighted else NONLINEAR_STEP_COST)
+            (
+                (NONLINEAR_WEIGHTED_STEP_COST if weighted else NONLINEAR_STEP_COST)
+                if spec.model.type == "quarter_car"
+                else RIDE_NONLINEAR_STEP_FACTOR * model.step_cost
+            )
             if getattr(spec.model, "nonlinear_elements", ())
             else model.weighted_step_cost
             if weighted

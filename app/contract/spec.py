@@ -248,8 +248,8 @@ class Spec(SpecModel):
         """Whether a limit's or an objective's ``statistic`` of ``output`` is bounded by this
         spec's model in ``domain``: over the history ``max``/``min``/``abs_max``/``rms`` of any
         output, ``weighted_rms`` of a weighted acceleration, ``vibration_total`` of the model's
-        vibration point, ``airborne_fraction`` of the quarter car's contact force; in the frequency
-        domain what the model defines for the output."""
+        vibration point, ``airborne_fraction`` of a contact force (the quarter car's or a ride
+        model's corner's); in the frequency domain what the model defines for the output."""
         model = self.vehicle_model()
         if domain == "spectral":
             if statistic in LIMIT_SPECTRAL_PEAKS:  # the peak's law needs what its mean does
@@ -260,7 +260,7 @@ class Spec(SpecModel):
         if statistic == "vibration_total":
             return output == model.vibration_point
         if statistic == "airborne_fraction":
-            return output == "contact_force" and self.model.type == "quarter_car"
+            return catalog.statistic("airborne_fraction", "history").applies_to(output)
         return statistic in ("max", "min", "abs_max", "rms")
 
     @field_validator("outputs", "alpha_levels")
@@ -364,6 +364,14 @@ class Spec(SpecModel):
                 "analysis.modes: the spectral mode is linear; the nonlinear elements "
                 f"{', '.join(elements)} need the time domain (modes 'history', 'envelope')"
             )
+        if elements and self.model.type != "quarter_car":
+            # the ride models' nonlinear simulator has no ISO 2631-1 filters (the quarter car's has)
+            for name in ("weighted_rms", "vibration_total"):
+                if name in self.analysis.statistics:
+                    raise ValueError(
+                        f"analysis.statistics: {name!r} is not available with the ride model's "
+                        f"nonlinear elements {', '.join(elements)}"
+                    )
         if "spectral" in self.analysis.modes:
             if not isinstance(self.road, Iso8608RoadSpec):
                 raise ValueError(
@@ -407,7 +415,7 @@ class Spec(SpecModel):
             + ((f"{name}.rms",) if "rms" in stats else ())
             + (
                 (f"{name}.airborne_fraction",)
-                if "airborne_fraction" in stats and name == "contact_force"
+                if "airborne_fraction" in stats and name.endswith("contact_force")
                 else ()
             )
             + ((f"{name}.weighted_rms",) if "weighted_rms" in stats and name in weighted else ())

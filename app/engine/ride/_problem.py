@@ -25,6 +25,7 @@ from app.engine.iso2631 import vibration_total
 from app.engine.ride._codegen import KernelSpec
 from app.engine.ride._coherence import Coherence, default_coherence
 from app.engine.ride._models import RideModelType
+from app.engine.ride._nonlinear import AXLES, RideNonlinearSetup, simulate_ride_nonlinear
 from app.engine.ride._roads import RideIso8608Road, RideProfileRoad, TrackSynthesis
 from app.engine.ride._simulate import simulate_ride
 from app.engine.ride._statespace import fused_kernel_spec, fused_system, kernel_spec, state_space
@@ -85,6 +86,13 @@ class RideProblem:
         Time step [s]; the grid is ``t_k = k·dt``, ``k = 0 .. N−1``, ``N = round(T/dt) + 1``.
     outputs : sequence of str, optional
         Outputs to simulate (default every output of the model).
+    nonlinear : RideNonlinearSetup, optional
+        The axles' nonlinear elements (:mod:`app.engine.ride._nonlinear`): their parameters
+        join the problem's (``model.front.damper.compression``, ...), the ``c1`` a damper
+        replaces leaves it, and every batch runs
+        :func:`~app.engine.ride._nonlinear.simulate_ride_nonlinear` (its result carries the
+        per-corner ``fractions``: airborne, on a stop). None: the linear model and its exact
+        kernel.
 
     Notes
     -----
@@ -109,8 +117,14 @@ class RideProblem:
         road: RideRoad,
         dt: float,
         outputs: Sequence[str] | None = None,
+        nonlinear: RideNonlinearSetup | None = None,
     ) -> None:
-        names = (*model.parameter_names, *road.parameters)
+        self.nonlinear = nonlinear
+        replaced = () if nonlinear is None else nonlinear.replaced
+        extra = () if nonlinear is None else nonlinear.parameters
+        own = tuple(p for p in model.parameter_names if p not in replaced)
+        self._model_parameters: tuple[str, ...] = (*own, *extra)
+        names = (*self._model_parameters, *road.parameters)
         missing = [p for p in names if p not in base]
         if missing:
             raise ValueError(f"base values missing for {missing}")
@@ -124,8 +138,11 @@ class RideProblem:
         if not outs or len(set(outs)) != len(outs):
             raise ValueError(f"outputs must be distinct and at least one, got {list(outs)}")
         self.model = model
-        self.base = {k: float(v) for k, v in base.items()}
-        model.check(self.base)
+        self.base = {k: float(v) for k, v in base.items() if k not in replaced}
+        # a damper replacing an axle's c1: the linear model is assembled without that damping
+        # (the element's force law acts instead); the placeholder is no parameter of the problem
+        self._placeholders = dict.fromkeys(replaced, 0.0)
+        model.check({**self.base, **self._placeholders})
         self.dt = float(dt)
         if not (np.isfinite(self.dt) and self.dt > 0.0):
             raise ValueError(f"simulation.dt must be > 0 s, got {dt!r}")
@@ -147,7 +164,7 @@ class RideProblem:
                 )
             self._synthesis = TrackSynthesis(road, self.coherence, self.dt)
         self.road: RideRoad = road
-        generic = self.model.build(_generic_values(model, self.base))
+        generic = self.model.build(_generic_values(model, {**self.base, **self._placeholders}))
         self._spec: KernelSpec = kernel_spec(state_space(generic, self.outputs))
         self._weighted = list(model.weighted_outputs.items())
         self._wspec: KernelSpec = fused_kernel_spec(
@@ -158,8 +175,9 @@ class RideProblem:
     # ------------------------------------------------------------------ protocol
     @property
     def parameter_names(self) -> tuple[str, ...]:
-        """Every parameter path the problem accepts."""
-        return (*self.model.parameter_names, *self.road.parameters)
+        """Every parameter path the problem accepts (with elements: theirs, without the
+        ``c1`` a damper replaces)."""
+        return (*self._model_parameters, *self.road.parameters)
 
     @property
     def corners(self) -> tuple[str, ...]:
@@ -171,7 +189,8 @@ class RideProblem:
         return np.arange(self.n_steps, dtype=np.float64) * self.dt
 
     def values(self, batch: Mapping[str, ArrayLike]) -> dict[str, FloatArray]:
-        """Every parameter as a ``(B,)`` array: the batch's, else the base value broadcast."""
+        """Every parameter as a ``(B,)`` array: the batch's, else the base value broadcast
+        (with elements, also a replaced ``c1`` as 0: the model is assembled without it)."""
         unknown = [k for k in batch if k not in self.base]
         if unknown:
             raise ValueError(f"unknown parameters {unknown}; known: {sorted(self.base)}")
@@ -180,12 +199,13 @@ class RideProblem:
         if len(sizes) > 1:
             raise ValueError(f"batch arrays differ in length: {sorted(sizes)}")
         (size,) = sizes
-        return {
+        out = {
             name: np.full(size, v)
             if name not in arrays
             else np.ascontiguousarray(arrays[name].ravel())
             for name, v in self.base.items()
         }
+        return out | {name: np.full(size, v) for name, v in self._placeholders.items()}
 
     def road_rows(
         self, values: Mapping[str, FloatArray], *, exact: bool = False
@@ -315,6 +335,35 @@ class RideProblem:
         threads: int,
     ) -> SimulationResult:
         rows, index, scale = self.road_rows(values)
+        if self.nonlinear is not None:
+            setup = self.nonlinear
+            if weighted_rms and setup.names:
+                raise ValueError(
+                    "the weighted RMS accelerations are not available with nonlinear elements"
+                )
+            undamped = {**values, **{f"model.{a}.c1": 0.0 * values[f"model.{a}.c1"] for a in AXLES}}
+            res = simulate_ride_nonlinear(
+                self.model.build(undamped),
+                setup.elements(values),
+                self.outputs,
+                rows,
+                self.dt,
+                c1={a: values[f"model.{a}.c1"] for a in AXLES if setup.of(a).uses_c1},
+                g=values["model.g"],
+                road_index=index,
+                road_scale=scale,
+                envelope=envelope and not weighted_rms,
+                histories=histories and not weighted_rms,
+                threads=threads,
+            )
+            if not weighted_rms:
+                return replace(res, output_units=self.model.output_units)
+            # a linear car asked for its lift-off shares and its weighted RMS: the shares from
+            # the nonlinear simulator (exact linear steps throughout), the rest from the linear
+            # kernel's fused pass
+            shares = res.fractions
+        else:
+            shares = None
         res = simulate_ride(
             self.model.build(values),
             self.outputs,
@@ -328,4 +377,4 @@ class RideProblem:
             threads=threads,
             structure=(self._spec, self._wspec),
         )
-        return replace(res, output_units=self.model.output_units)
+        return replace(res, output_units=self.model.output_units, fractions=shares)
