@@ -4,10 +4,9 @@
 // fetch; the API's JSON schema and the catalog index are passed in.
 //
 // The panel is driven by the element *slots* of a model type (ELEMENT_SLOTS): a slot is the
-// section of the spec that holds one set of elements ("model" for the quarter car's one corner).
-// Elements per axle of the half and full car are more entries there ({key: "front", base:
-// "model.front", title: "Front axle", contact: "front_contact_force"}), nothing else: every path
-// below is `${slot.base}.<field>`.
+// section of the spec that holds one set of elements ("model" for the quarter car's one corner,
+// "model.front" and "model.rear" for the axles of the half and full car): every path below is
+// `${slot.base}.<field>`.
 
 import { shapeOf } from "./fuzzy.js";
 
@@ -16,6 +15,16 @@ import { shapeOf } from "./fuzzy.js";
  * the output whose `airborne_fraction` counts the slot's lift-off. */
 export const ELEMENT_SLOTS = {
   quarter_car: [{ key: "corner", base: "model", title: "The wheel's corner", contact: "contact_force" }],
+  half_car: [
+    { key: "front", base: "model.front", title: "Front axle", contact: "front_contact_force" },
+    { key: "rear", base: "model.rear", title: "Rear axle", contact: "rear_contact_force" },
+  ],
+  // the full car's two corners of an axle share the axle's elements; the lift-off button bounds
+  // the left corner's (the right one is one more output of the same axle)
+  full_car: [
+    { key: "front", base: "model.front", title: "Front axle (both corners)", contact: "front_left_contact_force" },
+    { key: "rear", base: "model.rear", title: "Rear axle (both corners)", contact: "rear_left_contact_force" },
+  ],
 };
 
 /** The element slots of a model type ([] when it has none). */

@@ -18,10 +18,12 @@ import { parseNumber } from "../js/spec.js";
 
 const SLOT = ELEMENT_SLOTS.quarter_car[0];
 
-test("slots: the quarter car's one corner; a model type without slots has none", () => {
+test("slots: the quarter car's one corner, the ride models' axles; an unknown type has none", () => {
   assert.deepEqual(elementSlots("quarter_car").map((s) => s.base), ["model"]);
   assert.deepEqual(elementSlots(undefined).map((s) => s.base), ["model"]);
-  assert.deepEqual(elementSlots("half_car"), []);
+  assert.deepEqual(elementSlots("half_car").map((s) => s.base), ["model.front", "model.rear"]);
+  assert.deepEqual(elementSlots("full_car").map((s) => s.base), ["model.front", "model.rear"]);
+  assert.deepEqual(elementSlots("bicycle"), []);
   // per-axle slots are data: another table of slots drives the same functions
   const axles = { half_car: [{ key: "front", base: "model.front", title: "Front axle" }] };
   assert.equal(elementSlots("half_car", axles)[0].base, "model.front");

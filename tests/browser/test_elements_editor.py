@@ -290,3 +290,46 @@ def test_limit_fields_where_they_apply_and_a_spectral_peak_target(session: Sessi
     r = http.post("/api/v1/estimate", json=bad)
     assert r.status_code == 422
     assert any("max_probability" in e["field"] for e in r.json()["detail"]), r.text
+
+
+def test_the_full_car_s_axles_take_their_elements_in_the_panel(session: Session) -> None:
+    """The ride models' element slots are the axles: the panel puts a front axle's elements
+    under ``model.front`` (c1 split into the damper, the table the engine's), the service
+    accepts the draft, and the lift-off button bounds that axle's contact force."""
+    session.log.allow_console(r"status of 422")
+    page = session.open()
+    http = session.service.http
+    _wait_valid(page)
+    page.locator('#model-picker input[value="full_car"]').check()
+    _wait_valid(page)
+    panel = page.locator("#elements-panel")
+    expect(panel).to_be_visible()
+    expect(panel.locator('select[data-element="damper:front"]')).to_have_value("none")
+    expect(panel.locator('select[data-element="damper:rear"]')).to_have_value("none")
+    c1 = float(_field(page, "model.front.c1").input_value())
+    panel.locator('input[data-element="tire:front"][value="unilateral"]').check()
+    page.select_option('select[data-element="damper:front"]', "bilinear")
+    expect(_card(page, "model.front.c1")).to_have_count(0)
+    expect(_card(page, "model.rear.c1")).to_have_count(1)
+    expect(_field(page, "model.front.damper.rebound")).to_have_value(f"{1.5 * c1:g}")
+    panel.locator('input[data-element="bump_stop:front"]').check()
+    expect(page.locator('[data-table="model.front.bump_stop.table"] tbody tr')).to_have_count(
+        len(http.get("/api/v1/schema").json()["$defs"]["StopSpec"]["properties"]["table"]["default"])
+    )
+    _field(page, "model.front.bump_stop.clearance").fill("0.06")
+    page.click("#airborne-front")
+    expect(
+        page.locator('[data-path="outputs"] input[value="front_left_contact_force"]')
+    ).to_be_checked()
+    _wait_valid(page)
+    page.set_viewport_size({"width": 1280, "height": 1000})
+    panel.scroll_into_view_if_needed()
+    _shot(panel, "editor-elements-full-car")
+    front = _draft(page)["model"]["front"]
+    assert "c1" not in front and front["tire"] == "unilateral"
+    assert front["damper"] == {"compression": 0.5 * c1, "rebound": 1.5 * c1}
+    assert front["bump_stop"] == {"clearance": 0.06}
+    rear = _draft(page)["model"]["rear"]
+    assert "damper" not in rear and "c1" in rear
+    check = http.post("/api/v1/estimate", json=_draft(page))
+    assert check.status_code == 200, check.text
