@@ -21,6 +21,19 @@ linear kernel's 13,565/s at a load of 1.0 (``ratio_vs_linear=0.0228``; 560/s whe
 kernel did ~40,000/s), its first call 86 s (57 s idle). Below the 10,000/s of
 issue 23: about 6,400/s when the linear kernel does 40,000/s, if the ratio holds.
 
+Where the time goes (cycle counters, ``llvm.readcyclecounter``, in an instrumented copy of the
+kernel; per counter the least of 9 calls, B = 256, load average 3-4): the event steps and the
+re-entry into a regime after them 66-72 % (127,500 events per call, ~1,600 counter ticks,
+~0.6 µs each: a scalar, latency-bound chain; its two Taylor series ~170 ticks each, the root
+~140, the rest the pieces' set-up, the boundary tests, the knot search and the copy of the new
+regime's 41 values into the lane rows), the exact-step vector loop 17-21 % (vectorized 4-wide,
+~25 ticks per lane and step), the reductions 8 %, the road loads 2-3 %, the regime coefficients
+2 % (23 per variant, ~0.4 µs each). Bookkeeping on the event path (no knot search, no row
+views, its helpers inlined) changed the throughput by -8 to +5 % (noise) for 3-5 s more
+compile: the event steps must be batched across lanes (SIMD) to gain much. They are real
+crossings (2.0 pieces per event; per variant ~500 in the 10 s: the stop table's knots 38 %, the
+damper's ``v = 0`` 37 %, the tire's lift-off and landing 25 %), not to be made rarer exactly.
+
 Compared, in the same run, with
 * the linear kernel (:func:`app.engine.simulate.simulate`) on the same batch and road (the
   exact FOH recursion, no elements): ``ratio_vs_linear`` = nonlinear / linear throughput;
