@@ -40,6 +40,43 @@ else:  # the enum of the spec's JSON schema, from the catalog
 __all__ = ["FullCarSpec", "HalfCarSpec", "ModelSpec", "QuarterCarSpec", "model_seat"]
 
 
+def _check_one_damper(section: Any, where: str) -> None:
+    """A corner's ``c1`` or its ``damper``, exactly one (``where``: the section's path with its
+    dot, ``model.`` or ``model.front.``)."""
+    c1 = getattr(section, "c1", None)
+    if c1 is not None and section.damper is not None:
+        raise ValueError(
+            f"{where}c1 and {where}damper are both given: {where}damper replaces c1, give one"
+        )
+    if c1 is None and section.damper is None:
+        raise ValueError(f"{where}c1: field required (or a {where}damper in its place)")
+
+
+def _elements_given(section: Any, where: str) -> tuple[str, ...]:
+    """The nonlinear elements a corner's section gives, as spec fields (``where`` + name)."""
+    return tuple(
+        f"{where}{name}"
+        for name, on in (
+            ("tire", section.tire == "unilateral"),
+            ("damper", section.damper is not None),
+            ("bump_stop", section.bump_stop is not None),
+            ("rebound_stop", section.rebound_stop is not None),
+        )
+        if on
+    )
+
+
+def _omit_unset_elements(data: dict[str, Any]) -> dict[str, Any]:
+    """A corner's dump without the elements and ``c1`` not given, nor a linear tire: sections
+    without elements dump as before they existed."""
+    for name in ("c1", "damper", "bump_stop", "rebound_stop"):
+        if name in data and data[name] is None:
+            del data[name]
+    if data.get("tire") == "linear":
+        del data["tire"]
+    return data
+
+
 class QuarterCarSpec(SpecModel):
     """The 2-DOF quarter-car of the paper's Eq. 8 (masses kg, stiffness N/m, damping N·s/m), with
     optional nonlinear elements (:mod:`app.contract.element_spec`): a unilateral tire, a
@@ -84,39 +121,22 @@ class QuarterCarSpec(SpecModel):
 
     @model_validator(mode="after")
     def _one_damper(self) -> QuarterCarSpec:
-        if self.c1 is not None and self.damper is not None:
-            raise ValueError(
-                "model.c1 and model.damper are both given: model.damper replaces c1, give one"
-            )
-        if self.c1 is None and self.damper is None:
-            raise ValueError("model.c1: field required (or a model.damper in its place)")
+        _check_one_damper(self, "model.")
         return self
 
     @property
     def nonlinear_elements(self) -> tuple[str, ...]:
         """The nonlinear elements given (``model.tire``, ``model.damper``, ``model.bump_stop``,
         ``model.rebound_stop``): empty for the linear quarter car."""
-        return tuple(
-            f"model.{name}"
-            for name, on in (
-                ("tire", self.tire == "unilateral"),
-                ("damper", self.damper is not None),
-                ("bump_stop", self.bump_stop is not None),
-                ("rebound_stop", self.rebound_stop is not None),
-            )
-            if on
-        )
+        return _elements_given(self, "model.")
 
     @model_serializer(mode="wrap")
     def _omit_unset_class(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
         """``vehicle_class``, the elements and ``c1`` are left out when not given (the tire
         when linear), so specs without them dump as before."""
-        data: dict[str, Any] = handler(self)
-        for name in ("vehicle_class", "c1", "damper", "bump_stop", "rebound_stop"):
-            if name in data and data[name] is None:
-                del data[name]
-        if data.get("tire") == "linear":
-            del data["tire"]
+        data: dict[str, Any] = _omit_unset_elements(handler(self))
+        if data.get("vehicle_class", 0) is None:
+            del data["vehicle_class"]
         return data
 
 
@@ -188,40 +208,19 @@ class _AxleSection(_RideSection):
 
     @model_validator(mode="after")
     def _one_damper(self) -> _AxleSection:
-        where = self._prefix
-        if getattr(self, "c1", None) is not None and self.damper is not None:
-            raise ValueError(
-                f"{where}c1 and {where}damper are both given: {where}damper replaces c1, give one"
-            )
-        if getattr(self, "c1", None) is None and self.damper is None:
-            raise ValueError(f"{where}c1: field required (or a {where}damper in its place)")
+        _check_one_damper(self, self._prefix)
         return self
 
     @property
     def nonlinear_elements(self) -> tuple[str, ...]:
         """The axle's nonlinear elements given, as spec fields (``model.front.tire``, ...)."""
-        return tuple(
-            f"{self._prefix}{name}"
-            for name, on in (
-                ("tire", self.tire == "unilateral"),
-                ("damper", self.damper is not None),
-                ("bump_stop", self.bump_stop is not None),
-                ("rebound_stop", self.rebound_stop is not None),
-            )
-            if on
-        )
+        return _elements_given(self, self._prefix)
 
     @model_serializer(mode="wrap")
     def _omit_unset_elements(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
         """The elements and ``c1`` are left out when not given (the tire when linear), so axles
         without them dump as before."""
-        data: dict[str, Any] = handler(self)
-        for name in ("c1", "damper", "bump_stop", "rebound_stop"):
-            if name in data and data[name] is None:
-                del data[name]
-        if data.get("tire") == "linear":
-            del data["tire"]
-        return data
+        return _omit_unset_elements(handler(self))
 
 
 def _axle(model: str, axle: str, arb: bool) -> type[_AxleSection]:
