@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 from app.contract import catalog
-from app.contract.spec import Spec
 from app.contract.presets import load_preset
+from app.contract.spec import Spec
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -67,7 +67,10 @@ def test_every_model_type_has_slots_and_every_slot_is_the_services() -> None:
             assert f"{slot['base']}.damper.rebound" in params, (model, slot)
             assert f"{slot['base']}.bump_stop.clearance" in params, (model, slot)
             spec = load_preset(PRESETS[model])
-            spec["analysis"] = {"modes": ["history"], "statistics": ["extremes", "airborne_fraction"]}
+            spec["analysis"] = {
+                "modes": ["history"],
+                "statistics": ["extremes", "airborne_fraction"],
+            }
             spec["outputs"] = [slot["contact"]]
             parsed = Spec.model_validate(_with_elements(spec, slot["base"]))
             assert parsed.model.nonlinear_elements, (model, slot)

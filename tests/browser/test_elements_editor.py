@@ -314,7 +314,9 @@ def test_the_full_car_s_axles_take_their_elements_in_the_panel(session: Session)
     expect(_field(page, "model.front.damper.rebound")).to_have_value(f"{1.5 * c1:g}")
     panel.locator('input[data-element="bump_stop:front"]').check()
     expect(page.locator('[data-table="model.front.bump_stop.table"] tbody tr')).to_have_count(
-        len(http.get("/api/v1/schema").json()["$defs"]["StopSpec"]["properties"]["table"]["default"])
+        len(
+            http.get("/api/v1/schema").json()["$defs"]["StopSpec"]["properties"]["table"]["default"]
+        )
     )
     _field(page, "model.front.bump_stop.clearance").fill("0.06")
     page.click("#airborne-front")
