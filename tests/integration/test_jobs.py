@@ -221,6 +221,48 @@ def test_a_full_car_job_runs_on_the_workers_as_on_the_cli(
     assert "model-schematic" in report and "data-param='model.front.k_arb'" in report
 
 
+def paper_nonlinear_spec() -> dict[str, Any]:
+    """The paper-nonlinear preset (unilateral tire, bilinear damper, both stops; its limits on
+    lift-off and harshness) cut to a few seconds of work: a 2 s road, small search budgets."""
+    spec = copy.deepcopy(load_preset("paper-nonlinear"))
+    spec["name"] = "paper-nonlinear-cut"
+    spec["optimizer"].update(points=6, max_iterations=8)
+    spec["monte_carlo"]["samples"] = 16
+    spec["analysis"]["envelope_pool"] = 16
+    spec["road"]["duration"] = 2.0
+    return spec
+
+
+def test_the_paper_nonlinear_job_runs_on_the_workers_as_on_the_cli(
+    service: Service, beside_cli: Callable[..., SideBySide]
+) -> None:
+    """The nonlinear quarter car through the queue and a real worker: the same result as the
+    CLI; the peak acceleration's bounds with the stops' impacts, the possibility of lift-off
+    from ``airborne_fraction``, the elements' force laws and the worst-case histories with the
+    time each element acts served as figures, the report naming the elements."""
+    job, _doc, _seen, cli = beside_cli(paper_nonlinear_spec(), 240)
+    jid = job["id"]
+    result = service.http.get(f"/api/v1/analyses/{jid}/result").json()
+    assert_same_result(result, cli.result())
+    contact = result["outputs"]["contact_force"]
+    widest = min(contact["airborne_fraction"], key=lambda b: b["alpha"])
+    assert 0.0 <= widest["lower"] < widest["upper"] <= 1.0  # some cars of the cut lift off
+    acc = min(result["outputs"]["acceleration"]["history"], key=lambda b: b["alpha"])
+    assert acc["lower"] < 0.0 < acc["upper"]
+    lift_off = next(li for li in result["limits"] if li["name"] == "lift-off")
+    assert lift_off["statistic"] == "airborne_fraction" and lift_off["possibility"] > 0.0
+    names = service.http.get(f"/api/v1/analyses/{jid}/figures").json()
+    assert {"elements", "worst-histories-acceleration"} <= set(names), names
+    worst = service.http.get(f"/api/v1/analyses/{jid}/figures/worst-histories-acceleration").json()
+    shaded = {t.get("name", "") for t in worst["data"]}
+    assert any("lift-off" in n or "stop" in n for n in shaded), shaded
+    histories = result["outputs"]["acceleration"]["worst_histories"]
+    assert histories and any(sum(h["active_time"].values()) > 0.0 for h in histories)
+    check_artifacts(service, jid, result)
+    report = service.http.get(f"/api/v1/analyses/{jid}/report.html").text
+    assert "unilateral tire (lift-off), a bilinear damper, a bump stop and a rebound stop" in report
+
+
 def test_split_job_runs_as_parts_with_the_same_result(
     service: Service, beside_cli: Callable[..., SideBySide]
 ) -> None:
