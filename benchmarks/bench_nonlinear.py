@@ -13,26 +13,27 @@ regime (the elements are piecewise linear) and integrates the ~5 % of *event* in
 a knot is crossed, in pieces by Taylor series; its error against ``solve_ivp`` is 1e-11 to
 9e-10 of each output's range (tests/test_nonlinear.py).
 
-Measured (2 shared CPUs, load average 1.7; the first call compiles in 11-17 s, 0.2 s from the
-cache): ``nonlinear_sims_per_s_per_core=2121.3 ratio_vs_linear=0.1591``, 5.0 % event intervals,
-``ratio_vs_solve_ivp=16290`` (solve_ivp 0.13/s); the linear kernel 13,331/s in the same run
-(other runs: 2,000-2,260/s, ratios 0.15-0.16). The RK4 kernel this replaced: 310/s against the
-linear kernel's 13,565/s at a load of 1.0 (``ratio_vs_linear=0.0228``; 560/s when the linear
-kernel did ~40,000/s), its first call 86 s (57 s idle). Below the 10,000/s of
-issue 23: about 6,400/s when the linear kernel does 40,000/s, if the ratio holds.
+Measured (2 shared CPUs, load average 1.8-1.9; the first call compiles in 11-17 s, 0.2 s from
+the cache): ``nonlinear_sims_per_s_per_core=2958.8 ratio_vs_linear=0.1236`` (other runs at that
+load 2,880-3,680/s, ratios 0.10-0.12; the kernel alone 61 ms per call, 4,200/s, at load 1), 5.0 %
+event intervals, ``ratio_vs_solve_ivp`` 9,300-9,900 (solve_ivp 0.3-0.4/s). The RK4 kernel (the
+degressive damper's, :mod:`app.engine.nonlinear._kernel`): 310/s against the linear kernel's
+13,565/s at a load of 1.0 (``ratio_vs_linear=0.0228``). Below the 10,000/s of issue 23.
 
 Where the time goes (cycle counters, ``llvm.readcyclecounter``, in an instrumented copy of the
-kernel; per counter the least of 9 calls, B = 256, load average 3-4): the event steps and the
-re-entry into a regime after them 66-72 % (127,500 events per call, ~1,600 counter ticks,
-~0.6 µs each: a scalar, latency-bound chain; its two Taylor series ~170 ticks each, the root
-~140, the rest the pieces' set-up, the boundary tests, the knot search and the copy of the new
-regime's 41 values into the lane rows), the exact-step vector loop 17-21 % (vectorized 4-wide,
-~25 ticks per lane and step), the reductions 8 %, the road loads 2-3 %, the regime coefficients
-2 % (23 per variant, ~0.4 µs each). Bookkeeping on the event path (no knot search, no row
-views, its helpers inlined) changed the throughput by -8 to +5 % (noise) for 3-5 s more
-compile: the event steps must be batched across lanes (SIMD) to gain much. They are real
-crossings (2.0 pieces per event; per variant ~500 in the 10 s: the stop table's knots 38 %, the
-damper's ``v = 0`` 37 %, the tire's lift-off and landing 25 %), not to be made rarer exactly.
+kernel; B = 256, load average 2): the event steps ~630 counter ticks each and the re-entry into
+the new regime ~260 (127,500 events per call; together ~60 % of the call: a scalar,
+latency-bound chain of two Taylor series, the root, the pieces' set-up, the boundary tests, the
+knot search and the copy of the regime's 41 values into the lane rows), the exact-step vector
+loop ~15 % (vectorized 4-wide, ~11 ticks per lane and step), the reductions ~5 %, the regime
+coefficients ~2 % (23 per variant). Every function of the kernel but its allocating wrapper is
+compiled without numba's reference counting: with it, each call of a helper increments and
+decrements its ~15 array arguments atomically, ~0.3 µs per event (measured: 104 ms per call
+instead of 61 ms, bitwise the same results). Without events the call takes 22 ms (11,800/s):
+the event steps must be batched across lanes (SIMD) or made cheaper still to approach
+10,000/s. They are real crossings (2.0 pieces per event; per variant ~500 in the 10 s: the stop
+table's knots 38 %, the damper's ``v = 0`` 37 %, the tire's lift-off and landing 25 %), not to
+be made rarer exactly.
 
 Compared, in the same run, with
 * the linear kernel (:func:`app.engine.simulate.simulate`) on the same batch and road (the

@@ -46,12 +46,19 @@ Every lane is computed by the same code from its own data only (a vector loop co
 lane as the scalar code would), so a variant's result does not depend on the batch it is in,
 its lane nor the thread count (the driver runs disjoint chunk ranges in threads and merges the
 envelopes in batch order).
+
+:func:`regime_kernel` allocates the work arrays and runs the loops in :func:`_run_chunks`; that
+and every helper are compiled without numba's reference counting (:data:`_NO_NRT`: they
+allocate nothing), so that a helper's array arguments cost no atomic increment and decrement
+per call (on the event path ~30 of them per event, about half its time). On the benchmark's
+class-E road a call of B = 256 variants over 10^4 samples takes ~61 ms on one core, 22 ms of it
+the exact steps and reductions, the rest the event steps (~0.3 µs each).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Final
+from typing import Any, Final
 
 import numpy as np
 from numba import njit
@@ -71,6 +78,10 @@ NY: Final[int] = 9
 #: Most pieces of one event step (beyond, the rest of the interval is one piece).
 MAX_PIECES: Final[int] = 64
 _FASTMATH = {"contract"}
+#: numba's option for code that allocates no array: no reference counting, so passing an array
+#: to a helper costs no atomic increment and decrement (every function here but
+#: :func:`regime_kernel`, which allocates the work arrays).
+_NO_NRT: Final[dict[str, Any]] = {"_nrt": False}
 _FAR = 1.0e30
 #: ``1/n`` (a constant of the compiled code: no division in the Taylor loops).
 _INV = np.array([0.0] + [1.0 / n for n in range(1, 41)])
@@ -81,7 +92,7 @@ _THR = np.array(
 )
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
 def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Advance the augmented state ``z`` (7,) by ``sigma`` in place: the regime's Taylor series
     in ``m`` substeps of ``sigma·rho/m <= 1/2``, each to the first term ``n`` whose bound
@@ -118,7 +129,7 @@ def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma, T, D):  # type: ignore[n
     z[0], z[1], z[2], z[3], z[4] = y0, y1, y2, y3, u
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
 def _regime_coef(K, C, F0, k2t, T0, im1, im2, rho, h, out, E, E2, z, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The regime's exact FOH step over ``h`` into ``out`` (N_RC,): ``E = exp(M h)`` by Taylor
     series on the columns at ``h/2^s`` (``h·ρ/2^s <= 1/2``; the recursion of :func:`_taylor`,
@@ -185,7 +196,7 @@ def _regime_coef(K, C, F0, k2t, T0, im1, im2, rho, h, out, E, E2, z, T, D):  # t
         out[24 + i] = E[i, 6]
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
 def _segment(knots, n, x):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The number of the ``n`` ascending ``knots`` below ``x`` (the segment of ``x``)."""
     i = 0
@@ -194,7 +205,7 @@ def _segment(knots, n, x):  # type: ignore[no-untyped-def]  # pragma: no cover
     return i
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
 def _dist(lo_s, hi_s, lo_v, hi_v, ts, s, v, raw, vp, ap, rawp, Dv, Dp):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The distances ``Dv`` (5,) of a state to its regime's boundaries (the knots ``lo_s``,
     ``hi_s`` of ``s`` and ``lo_v``, ``hi_v`` of ``v`` bounding its segments, ``∓_FAR`` if
@@ -213,7 +224,7 @@ def _dist(lo_s, hi_s, lo_v, hi_v, ts, s, v, raw, vp, ap, rawp, Dv, Dp):  # type:
     Dp[4] = ts * rawp
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
 def _first_root(d0, p0, d1, p1, h):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The first ``t`` in ``[0, 1]`` (fraction of ``h``) where the cubic Hermite interpolant of
     values ``d0 >= 0, d1`` and slopes ``p0, p1`` reaches 0, 2.0 if it stays above: its monotone
@@ -277,7 +288,7 @@ def _first_root(d0, p0, d1, p1, h):  # type: ignore[no-untyped-def]  # pragma: n
     return 2.0
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
 def _regime_info(r, b, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, out, E, E2, z, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Regime ``r`` of variant ``b`` into ``out`` (N_RC + N_INFO,): its exact step
     (:func:`_regime_coef`), then ``K, C, F0, k2t, T0``, the margin factor ``h·(h·ρ)³/24``, the
@@ -312,7 +323,7 @@ def _regime_info(r, b, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, out, 
     out[N_RC + 12] = rho
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
 def _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The regime of a state of variant ``b`` at road height ``u``."""
     iS = _segment(sk[b], sk.shape[1], x0 - x1)
@@ -338,7 +349,7 @@ _CNT = _I + 2 * N_OUT  # airborne, bump, rebound, event counts (4), as floats
 N_ROWS: Final[int] = _CNT + 4
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
 def _enter(  # type: ignore[no-untyped-def]
     j,
     b,
@@ -398,7 +409,7 @@ def _enter(  # type: ignore[no-untyped-def]
     L[(_Y + 8) * W + j] = var[b, 4] + var[b, 3] * (u - x1)
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
 def _lane_step(L, nw, inv_h, h3):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Every lane's exact step in its regime, the end's outputs (in place of the start's: an
     event lane's are rewritten by :func:`_enter`), and whether the step stayed in the regime
@@ -475,7 +486,7 @@ def _lane_step(L, nw, inv_h, h3):  # type: ignore[no-untyped-def]  # pragma: no 
             L[(_X + q) * W + j] = L[(_XN + q) * W + j] if o else L[(_X + q) * W + j]
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
 def _lane_reduce(L, nw, k):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Fold every lane's outputs at sample ``k`` into its extremes, first indices, sums of
     squares and counts (loops as :func:`_lane_step`'s)."""
@@ -538,6 +549,72 @@ def regime_kernel(  # type: ignore[no-untyped-def]
     left its regime then take their event step one by one (a lane past the batch's end repeats
     the last variant, its results unused)."""
     W = LANES
+    nD = dk.shape[1] + 1
+    nT = 2 if unilateral else 1
+    n_reg = (sk.shape[1] + 1) * nD * nT
+    RC = np.empty((W, n_reg, N_RC + N_INFO))
+    have = np.zeros((W, n_reg), dtype=np.bool_)
+    L = np.zeros(N_ROWS * W)
+    bs = np.empty(W, dtype=np.int64)
+    E = np.empty((7, 7))
+    E2 = np.empty((7, 7))
+    z = np.empty(7)
+    T = np.empty(7)
+    Dd = np.empty(7)
+    D0 = np.empty(5)
+    P0 = np.empty(5)
+    D1 = np.empty(5)
+    P1 = np.empty(5)
+    _run_chunks(
+        c_lo, c_hi, var, sk, sK, sF, dk, dC, dF, unilateral, row, scale, road, dt, do_env,
+        do_hist, hist_slot, red_f, red_i, counts, env_f, env_i, hist, RC, have, L, bs, E, E2, z,
+        T, Dd, D0, P0, D1, P1,
+    )  # fmt: skip
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
+def _run_chunks(  # type: ignore[no-untyped-def]
+    c_lo,
+    c_hi,
+    var,
+    sk,
+    sK,
+    sF,
+    dk,
+    dC,
+    dF,
+    unilateral,
+    row,
+    scale,
+    road,
+    dt,
+    do_env,
+    do_hist,
+    hist_slot,
+    red_f,
+    red_i,
+    counts,
+    env_f,
+    env_i,
+    hist,
+    RC,
+    have,
+    L,
+    bs,
+    E,
+    E2,
+    z,
+    T,
+    Dd,
+    D0,
+    P0,
+    D1,
+    P1,
+):  # pragma: no cover - compiled
+    """The loops of :func:`regime_kernel` on its work arrays, compiled without reference
+    counting (no array is allocated here: the helpers' array arguments cost no atomic
+    increments and decrements)."""
+    W = LANES
     nw = min(LANES, road.shape[0] * LANES)  # = LANES, as a run-time value
     B = var.shape[0]
     N = road.shape[1]
@@ -554,19 +631,6 @@ def regime_kernel(  # type: ignore[no-untyped-def]
                 env_f[N_OUT + q, k] = np.inf
                 env_i[q, k] = -1
                 env_i[N_OUT + q, k] = -1
-    RC = np.empty((W, n_reg, N_RC + N_INFO))
-    have = np.zeros((W, n_reg), dtype=np.bool_)
-    L = np.zeros(N_ROWS * W)
-    bs = np.empty(W, dtype=np.int64)
-    E = np.empty((7, 7))
-    E2 = np.empty((7, 7))
-    z = np.empty(7)
-    T = np.empty(7)
-    Dd = np.empty(7)
-    D0 = np.empty(5)
-    P0 = np.empty(5)
-    D1 = np.empty(5)
-    P1 = np.empty(5)
     for c in range(c_lo, c_hi):
         b0 = c * W
         nv = min(W, B - b0)
@@ -637,7 +701,7 @@ def regime_kernel(  # type: ignore[no-untyped-def]
                 counts[b, q] = int(L[(_CNT + q) * W + j])
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
 def _event_step(  # type: ignore[no-untyped-def]
     b,
     x0,
