@@ -197,9 +197,11 @@ def _regime_coef(K, C, F0, k2t, T0, im1, im2, rho, h, out, E, E2, z, T, D):  # t
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
-def _segment(knots, n, x):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """The number of the ``n`` ascending ``knots`` below ``x`` (the segment of ``x``)."""
-    i = 0
+def _segment(knots, n, x, i):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The number of the ``n`` ascending ``knots`` below ``x`` (the segment of ``x``), searched
+    from segment ``i`` (any of ``0..n``; the lane's last one is usually it or a neighbour)."""
+    while i > 0 and x <= knots[i - 1]:
+        i -= 1
     while i < n and x > knots[i]:
         i += 1
     return i
@@ -324,12 +326,13 @@ def _regime_info(r, b, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, out, 
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
-def _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """The regime of a state of variant ``b`` at road height ``u``."""
-    iS = _segment(sk[b], sk.shape[1], x0 - x1)
-    iD = _segment(dk[b], dk.shape[1], x2 - x3)
+def _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u, iS, iD):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The regime of a state of variant ``b`` at road height ``u`` and its segments of ``s`` and
+    ``v`` (searched from ``iS``, ``iD``)."""
+    iS = _segment(sk[b], sk.shape[1], x0 - x1, iS)
+    iD = _segment(dk[b], dk.shape[1], x2 - x3, iD)
     iT = 1 if (unilateral and var[b, 4] + var[b, 3] * (u - x1) <= 0.0) else 0
-    return (iS * nD + iD) * nT + iT
+    return (iS * nD + iD) * nT + iT, iS, iD
 
 
 # The lane buffer ``L``: one flat array of rows of LANES values (row ``r`` of lane ``j`` at
@@ -346,10 +349,11 @@ _CUR = _V + 7  # the lane's regime: its RC row (N_RC + N_INFO)
 _R = _CUR + N_RC + N_INFO  # max, min, sum of squares of the outputs (3 N_OUT)
 _I = _R + 3 * N_OUT  # first sample of the max and min (2 N_OUT), as floats
 _CNT = _I + 2 * N_OUT  # airborne, bump, rebound, event counts (4), as floats
-N_ROWS: Final[int] = _CNT + 4
+_SEG = _CNT + 4  # the regime's segments of s and v (2), as floats
+N_ROWS: Final[int] = _SEG + 2
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
 def _enter(  # type: ignore[no-untyped-def]
     j,
     b,
@@ -379,10 +383,16 @@ def _enter(  # type: ignore[no-untyped-def]
     D,
 ):  # pragma: no cover - compiled
     """Lane ``j`` (variant ``b``) at a state found otherwise than by its regime's exact step:
-    the state, its regime (coefficients computed on first use into ``RC[j]``) copied into the
-    lane's ``_CUR`` rows, its outputs at the sample into its ``_Y`` rows (:data:`NY`)."""
+    the state, its regime (searched from the segments in its ``_SEG`` rows, the found ones
+    written back; coefficients computed on first use into ``RC[j]``) copied into the lane's
+    ``_CUR`` rows, its outputs at the sample into its ``_Y`` rows (:data:`NY`)."""
     W = LANES
-    r = _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u)
+    r, iS, iD = _regime_of(
+        b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u, int(L[_SEG * W + j]),
+        int(L[(_SEG + 1) * W + j]),
+    )  # fmt: skip
+    L[_SEG * W + j] = float(iS)
+    L[(_SEG + 1) * W + j] = float(iD)
     if not have[j, r]:
         _regime_info(r, b, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, RC[j, r],
                      E, E2, z, T, D)  # fmt: skip
@@ -651,6 +661,8 @@ def _run_chunks(  # type: ignore[no-untyped-def]
                 L[(_I + q) * W + j] = 0.0
             for q in range(4):
                 L[(_CNT + q) * W + j] = 0.0
+            L[_SEG * W + j] = 0.0
+            L[(_SEG + 1) * W + j] = 0.0
             _enter(j, b, u0, u0, 0.0, 0.0, u0, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral,
                    h, RC, have, L, E, E2, z, T, Dd)  # fmt: skip
         for k in range(N):
@@ -680,13 +692,15 @@ def _run_chunks(  # type: ignore[no-untyped-def]
                 if L[_OK * W + j] == 0.0:
                     b = bs[j]
                     L[(_CNT + 3) * W + j] += 1.0
-                    x0, x1, x2, x3 = _event_step(
+                    x0, x1, x2, x3, iS, iD = _event_step(
                         b, L[_X * W + j], L[(_X + 1) * W + j], L[(_X + 2) * W + j],
                         L[(_X + 3) * W + j], L[_XN * W + j], L[(_XN + 1) * W + j],
                         L[(_XN + 2) * W + j], L[(_XN + 3) * W + j], L[_U0 * W + j],
-                        L[_U1 * W + j], h, var, sk, sK, sF, dk, dC, dF, unilateral, z, T, Dd,
-                        D0, P0, D1, P1,
+                        L[_U1 * W + j], h, int(L[_SEG * W + j]), int(L[(_SEG + 1) * W + j]),
+                        var, sk, sK, sF, dk, dC, dF, unilateral, z, T, Dd, D0, P0, D1, P1,
                     )  # fmt: skip
+                    L[_SEG * W + j] = float(iS)
+                    L[(_SEG + 1) * W + j] = float(iD)
                     _enter(j, b, x0, x1, x2, x3, L[_U1 * W + j], nT, nD, var, sk, sK, sF, dk,
                            dC, dF, unilateral, h, RC, have, L, E, E2, z, T, Dd)  # fmt: skip
             for j in range(W):
@@ -715,6 +729,8 @@ def _event_step(  # type: ignore[no-untyped-def]
     u0,
     u1,
     h,
+    iS,
+    iD,
     var,
     sk,
     sK,
@@ -733,8 +749,9 @@ def _event_step(  # type: ignore[no-untyped-def]
 ):  # pragma: no cover - compiled
     """The interval ``[0, h]`` from state ``x`` in pieces: each piece in its regime by Taylor
     series, cut at the first boundary its cubic Hermite interpolant reaches (module docstring).
-    ``e``: the end of the first piece, the exact step in the start regime. Returns the state at
-    ``h``."""
+    ``e``: the end of the first piece, the exact step in the start regime; ``iS``, ``iD``: the
+    start regime's segments (or neighbours: the search's start). Returns the state at ``h`` and
+    the segments of the last piece's regime."""
     im1, im2, k1, k2, W = var[b, 0], var[b, 1], var[b, 2], var[b, 3], var[b, 4]
     nsk = sk.shape[1]
     ndk = dk.shape[1]
@@ -743,8 +760,8 @@ def _event_step(  # type: ignore[no-untyped-def]
     s = x0 - x1
     v = x2 - x3
     raw = W + k2 * (u0 - x1)
-    iS = _segment(sk[b], nsk, s)
-    iD = _segment(dk[b], ndk, v)
+    iS = _segment(sk[b], nsk, s, iS)
+    iD = _segment(dk[b], ndk, v, iD)
     iT = 1 if (unilateral and raw <= 0.0) else 0
     y0, y1, y2, y3 = x0, x1, x2, x3
     piece = 0
@@ -825,4 +842,4 @@ def _event_step(  # type: ignore[no-untyped-def]
             iD += 1
         else:
             iT = 1 - iT
-    return y0, y1, y2, y3
+    return y0, y1, y2, y3, iS, iD
