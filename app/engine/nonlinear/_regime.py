@@ -421,11 +421,12 @@ def _enter(  # type: ignore[no-untyped-def]
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
 def _lane_step(L, nw, inv_h, h3):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Every lane's exact step in its regime, the end's outputs (in place of the start's: an
-    event lane's are rewritten by :func:`_enter`), and whether the step stayed in the regime
-    (``_OK``): the end inside, every boundary's Bézier control points above the margin (module
-    docstring). Loops over ``nw`` (= LANES, a run-time value so that LLVM vectorizes them
-    rather than unrolls)."""
+    """Every lane's exact step in its regime (its end in ``_XN``), the end's outputs (in place of
+    the start's: an event lane's are rewritten by :func:`_enter`), and whether the step stayed
+    in the regime (``_OK``): the end inside, every boundary's Bézier control points above the
+    margin (module docstring); the state advanced to the end where it did, kept at the start
+    (for the event step) where not. One loop over ``nw`` (= LANES, a run-time value so that
+    LLVM vectorizes it rather than unrolls)."""
     W = LANES
     for j in range(nw):
         x0, x1 = L[_X * W + j], L[(_X + 1) * W + j]
@@ -490,10 +491,10 @@ def _lane_step(L, nw, inv_h, h3):  # type: ignore[no-untyped-def]  # pragma: no 
             & (g0 + h3 * gp0 > mt) & (g1 - h3 * gp1 > mt)
         )  # fmt: skip
         L[_OK * W + j] = 1.0 if ok else 0.0
-    for q in range(4):
-        for j in range(nw):
-            o = L[_OK * W + j] != 0.0
-            L[(_X + q) * W + j] = L[(_XN + q) * W + j] if o else L[(_X + q) * W + j]
+        L[_X * W + j] = n0 if ok else x0
+        L[(_X + 1) * W + j] = n1 if ok else x1
+        L[(_X + 2) * W + j] = n2 if ok else x2
+        L[(_X + 3) * W + j] = n3 if ok else x3
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
