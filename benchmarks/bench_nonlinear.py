@@ -13,27 +13,29 @@ regime (the elements are piecewise linear) and integrates the ~5 % of *event* in
 a knot is crossed, in pieces by Taylor series; its error against ``solve_ivp`` is 1e-11 to
 9e-10 of each output's range (tests/test_nonlinear.py).
 
-Measured (2 shared CPUs, load average 1.8-1.9; the first call compiles in 11-17 s, 0.2 s from
-the cache): ``nonlinear_sims_per_s_per_core=2958.8 ratio_vs_linear=0.1236`` (other runs at that
-load 2,880-3,680/s, ratios 0.10-0.12; the kernel alone 61 ms per call, 4,200/s, at load 1), 5.0 %
-event intervals, ``ratio_vs_solve_ivp`` 9,300-9,900 (solve_ivp 0.3-0.4/s). The RK4 kernel (the
-degressive damper's, :mod:`app.engine.nonlinear._kernel`): 310/s against the linear kernel's
-13,565/s at a load of 1.0 (``ratio_vs_linear=0.0228``). Below the 10,000/s of issue 23.
+Measured (2 shared CPUs, load average 2.3; the first call compiles in 11-17 s, 0.2 s from the
+cache): ``nonlinear_sims_per_s_per_core=4071.9 ratio_vs_linear=0.1624`` (another run 3,994/s,
+0.154; the linear kernel's throughput varies the ratio: 0.10-0.16), 5.0 % event intervals,
+``ratio_vs_solve_ivp`` 10,300-11,400 (solve_ivp 0.35-0.40/s); at load 1.2, 3,970-4,330/s; the
+kernel alone 50-53 ms per call (4,800-5,100/s). The RK4 kernel (the degressive damper's,
+:mod:`app.engine.nonlinear._kernel`): 310/s against the linear kernel's 13,565/s at a load of
+1.0 (``ratio_vs_linear=0.0228``). Below the 10,000/s of issue 23.
 
 Where the time goes (cycle counters, ``llvm.readcyclecounter``, in an instrumented copy of the
-kernel; B = 256, load average 2): the event steps ~630 counter ticks each and the re-entry into
-the new regime ~260 (127,500 events per call; together ~60 % of the call: a scalar,
-latency-bound chain of two Taylor series, the root, the pieces' set-up, the boundary tests, the
-knot search and the copy of the regime's 41 values into the lane rows), the exact-step vector
-loop ~15 % (vectorized 4-wide, ~11 ticks per lane and step), the reductions ~5 %, the regime
-coefficients ~2 % (23 per variant). Every function of the kernel but its allocating wrapper is
-compiled without numba's reference counting: with it, each call of a helper increments and
-decrements its ~15 array arguments atomically, ~0.3 µs per event (measured: 104 ms per call
-instead of 61 ms, bitwise the same results). Without events the call takes 22 ms (11,800/s):
-the event steps must be batched across lanes (SIMD) or made cheaper still to approach
-10,000/s. They are real crossings (2.0 pieces per event; per variant ~500 in the 10 s: the stop
-table's knots 38 %, the damper's ``v = 0`` 37 %, the tire's lift-off and landing 25 %), not to
-be made rarer exactly.
+kernel; per counter the least of 9 calls, B = 256, ~156 M ticks per call): the event steps
+~620 ticks each and the re-entry into the new regime ~120 (127,500 events per call; with the
+dispatch over the lanes 67 % of the call: a scalar, latency-bound chain of two Taylor series,
+~270 ticks together, the root of the cubic ~120, the rest the pieces' set-up and boundary
+tests, then the knot search, the copy of the regime's 41 values into the lane rows and the
+regime coefficients on first use), the exact-step vector loop 9 % (vectorized 4-wide, ~5.5
+ticks per lane and step), the reductions 6 %, the road loads 4.5 %. Every function of the kernel
+but its allocating wrapper is compiled without numba's reference counting: with it, each call
+of a helper increments and decrements its ~15 array arguments atomically, ~0.3 µs per event
+(104 ms per call instead of 61 ms, bitwise the same results). Without events the call takes
+22 ms (11,400/s): the event steps must be batched across lanes (SIMD) or made cheaper still
+to approach 10,000/s. They are real crossings (2.0 pieces per event; per variant ~500 in the
+10 s: the stop table's knots 38 %, the damper's ``v = 0`` 37 %, the tire's lift-off and
+landing 25 %), not to be made rarer exactly.
 
 Compared, in the same run, with
 * the linear kernel (:func:`app.engine.simulate.simulate`) on the same batch and road (the

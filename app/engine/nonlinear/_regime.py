@@ -50,9 +50,12 @@ envelopes in batch order).
 :func:`regime_kernel` allocates the work arrays and runs the loops in :func:`_run_chunks`; that
 and every helper are compiled without numba's reference counting (:data:`_NO_NRT`: they
 allocate nothing), so that a helper's array arguments cost no atomic increment and decrement
-per call (on the event path ~30 of them per event, about half its time). On the benchmark's
-class-E road a call of B = 256 variants over 10^4 samples takes ~61 ms on one core, 22 ms of it
-the exact steps and reductions, the rest the event steps (~0.3 µs each).
+per call (on the event path ~30 of them per event, about half its time); the re-entry into a
+regime is inlined and starts its knot searches from the lane's last segments. On the
+benchmark's class-E road a call of B = 256 variants over 10^4 samples takes 50-53 ms on one
+core (load average 1-2), 22 ms of it without the event steps (~0.2 µs each, ~0.25 µs with the
+re-entry into the new regime; the docstring of ``benchmarks/bench_nonlinear.py`` has the
+profile).
 """
 
 from __future__ import annotations
