@@ -46,12 +46,22 @@ Every lane is computed by the same code from its own data only (a vector loop co
 lane as the scalar code would), so a variant's result does not depend on the batch it is in,
 its lane nor the thread count (the driver runs disjoint chunk ranges in threads and merges the
 envelopes in batch order).
+
+:func:`regime_kernel` allocates the work arrays and runs the loops in :func:`_run_chunks`; that
+and every helper are compiled without numba's reference counting (:data:`_NO_NRT`: they
+allocate nothing), so that a helper's array arguments cost no atomic increment and decrement
+per call (on the event path ~30 of them per event, about half its time); the re-entry into a
+regime is inlined and starts its knot searches from the lane's last segments. On the
+benchmark's class-E road a call of B = 256 variants over 10^4 samples takes 50-53 ms on one
+core (load average 1-2), 22 ms of it without the event steps (~0.2 µs each, ~0.25 µs with the
+re-entry into the new regime; the docstring of ``benchmarks/bench_nonlinear.py`` has the
+profile).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Final
+from typing import Any, Final
 
 import numpy as np
 from numba import njit
@@ -71,6 +81,10 @@ NY: Final[int] = 9
 #: Most pieces of one event step (beyond, the rest of the interval is one piece).
 MAX_PIECES: Final[int] = 64
 _FASTMATH = {"contract"}
+#: numba's option for code that allocates no array: no reference counting, so passing an array
+#: to a helper costs no atomic increment and decrement (every function here but
+#: :func:`regime_kernel`, which allocates the work arrays).
+_NO_NRT: Final[dict[str, Any]] = {"_nrt": False}
 _FAR = 1.0e30
 #: ``1/n`` (a constant of the compiled code: no division in the Taylor loops).
 _INV = np.array([0.0] + [1.0 / n for n in range(1, 41)])
@@ -81,7 +95,7 @@ _THR = np.array(
 )
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
 def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Advance the augmented state ``z`` (7,) by ``sigma`` in place: the regime's Taylor series
     in ``m`` substeps of ``sigma·rho/m <= 1/2``, each to the first term ``n`` whose bound
@@ -118,7 +132,7 @@ def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma, T, D):  # type: ignore[n
     z[0], z[1], z[2], z[3], z[4] = y0, y1, y2, y3, u
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
 def _regime_coef(K, C, F0, k2t, T0, im1, im2, rho, h, out, E, E2, z, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The regime's exact FOH step over ``h`` into ``out`` (N_RC,): ``E = exp(M h)`` by Taylor
     series on the columns at ``h/2^s`` (``h·ρ/2^s <= 1/2``; the recursion of :func:`_taylor`,
@@ -185,16 +199,18 @@ def _regime_coef(K, C, F0, k2t, T0, im1, im2, rho, h, out, E, E2, z, T, D):  # t
         out[24 + i] = E[i, 6]
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
-def _segment(knots, n, x):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """The number of the ``n`` ascending ``knots`` below ``x`` (the segment of ``x``)."""
-    i = 0
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
+def _segment(knots, n, x, i):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The number of the ``n`` ascending ``knots`` below ``x`` (the segment of ``x``), searched
+    from segment ``i`` (any of ``0..n``; the lane's last one is usually it or a neighbour)."""
+    while i > 0 and x <= knots[i - 1]:
+        i -= 1
     while i < n and x > knots[i]:
         i += 1
     return i
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
 def _dist(lo_s, hi_s, lo_v, hi_v, ts, s, v, raw, vp, ap, rawp, Dv, Dp):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The distances ``Dv`` (5,) of a state to its regime's boundaries (the knots ``lo_s``,
     ``hi_s`` of ``s`` and ``lo_v``, ``hi_v`` of ``v`` bounding its segments, ``∓_FAR`` if
@@ -213,7 +229,7 @@ def _dist(lo_s, hi_s, lo_v, hi_v, ts, s, v, raw, vp, ap, rawp, Dv, Dp):  # type:
     Dp[4] = ts * rawp
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
 def _first_root(d0, p0, d1, p1, h):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The first ``t`` in ``[0, 1]`` (fraction of ``h``) where the cubic Hermite interpolant of
     values ``d0 >= 0, d1`` and slopes ``p0, p1`` reaches 0, 2.0 if it stays above: its monotone
@@ -277,7 +293,7 @@ def _first_root(d0, p0, d1, p1, h):  # type: ignore[no-untyped-def]  # pragma: n
     return 2.0
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
 def _regime_info(r, b, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, out, E, E2, z, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Regime ``r`` of variant ``b`` into ``out`` (N_RC + N_INFO,): its exact step
     (:func:`_regime_coef`), then ``K, C, F0, k2t, T0``, the margin factor ``h·(h·ρ)³/24``, the
@@ -312,13 +328,14 @@ def _regime_info(r, b, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, out, 
     out[N_RC + 12] = rho
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
-def _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """The regime of a state of variant ``b`` at road height ``u``."""
-    iS = _segment(sk[b], sk.shape[1], x0 - x1)
-    iD = _segment(dk[b], dk.shape[1], x2 - x3)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
+def _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u, iS, iD):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The regime of a state of variant ``b`` at road height ``u`` and its segments of ``s`` and
+    ``v`` (searched from ``iS``, ``iD``)."""
+    iS = _segment(sk[b], sk.shape[1], x0 - x1, iS)
+    iD = _segment(dk[b], dk.shape[1], x2 - x3, iD)
     iT = 1 if (unilateral and var[b, 4] + var[b, 3] * (u - x1) <= 0.0) else 0
-    return (iS * nD + iD) * nT + iT
+    return (iS * nD + iD) * nT + iT, iS, iD
 
 
 # The lane buffer ``L``: one flat array of rows of LANES values (row ``r`` of lane ``j`` at
@@ -335,10 +352,11 @@ _CUR = _V + 7  # the lane's regime: its RC row (N_RC + N_INFO)
 _R = _CUR + N_RC + N_INFO  # max, min, sum of squares of the outputs (3 N_OUT)
 _I = _R + 3 * N_OUT  # first sample of the max and min (2 N_OUT), as floats
 _CNT = _I + 2 * N_OUT  # airborne, bump, rebound, event counts (4), as floats
-N_ROWS: Final[int] = _CNT + 4
+_SEG = _CNT + 4  # the regime's segments of s and v (2), as floats
+N_ROWS: Final[int] = _SEG + 2
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
 def _enter(  # type: ignore[no-untyped-def]
     j,
     b,
@@ -368,10 +386,16 @@ def _enter(  # type: ignore[no-untyped-def]
     D,
 ):  # pragma: no cover - compiled
     """Lane ``j`` (variant ``b``) at a state found otherwise than by its regime's exact step:
-    the state, its regime (coefficients computed on first use into ``RC[j]``) copied into the
-    lane's ``_CUR`` rows, its outputs at the sample into its ``_Y`` rows (:data:`NY`)."""
+    the state, its regime (searched from the segments in its ``_SEG`` rows, the found ones
+    written back; coefficients computed on first use into ``RC[j]``) copied into the lane's
+    ``_CUR`` rows, its outputs at the sample into its ``_Y`` rows (:data:`NY`)."""
     W = LANES
-    r = _regime_of(b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u)
+    r, iS, iD = _regime_of(
+        b, nT, nD, var, sk, dk, unilateral, x0, x1, x2, x3, u, int(L[_SEG * W + j]),
+        int(L[(_SEG + 1) * W + j]),
+    )  # fmt: skip
+    L[_SEG * W + j] = float(iS)
+    L[(_SEG + 1) * W + j] = float(iD)
     if not have[j, r]:
         _regime_info(r, b, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, RC[j, r],
                      E, E2, z, T, D)  # fmt: skip
@@ -398,13 +422,14 @@ def _enter(  # type: ignore[no-untyped-def]
     L[(_Y + 8) * W + j] = var[b, 4] + var[b, 3] * (u - x1)
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
 def _lane_step(L, nw, inv_h, h3):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Every lane's exact step in its regime, the end's outputs (in place of the start's: an
-    event lane's are rewritten by :func:`_enter`), and whether the step stayed in the regime
-    (``_OK``): the end inside, every boundary's Bézier control points above the margin (module
-    docstring). Loops over ``nw`` (= LANES, a run-time value so that LLVM vectorizes them
-    rather than unrolls)."""
+    """Every lane's exact step in its regime (its end in ``_XN``), the end's outputs (in place of
+    the start's: an event lane's are rewritten by :func:`_enter`), and whether the step stayed
+    in the regime (``_OK``): the end inside, every boundary's Bézier control points above the
+    margin (module docstring); the state advanced to the end where it did, kept at the start
+    (for the event step) where not. One loop over ``nw`` (= LANES, a run-time value so that
+    LLVM vectorizes it rather than unrolls)."""
     W = LANES
     for j in range(nw):
         x0, x1 = L[_X * W + j], L[(_X + 1) * W + j]
@@ -469,13 +494,13 @@ def _lane_step(L, nw, inv_h, h3):  # type: ignore[no-untyped-def]  # pragma: no 
             & (g0 + h3 * gp0 > mt) & (g1 - h3 * gp1 > mt)
         )  # fmt: skip
         L[_OK * W + j] = 1.0 if ok else 0.0
-    for q in range(4):
-        for j in range(nw):
-            o = L[_OK * W + j] != 0.0
-            L[(_X + q) * W + j] = L[(_XN + q) * W + j] if o else L[(_X + q) * W + j]
+        L[_X * W + j] = n0 if ok else x0
+        L[(_X + 1) * W + j] = n1 if ok else x1
+        L[(_X + 2) * W + j] = n2 if ok else x2
+        L[(_X + 3) * W + j] = n3 if ok else x3
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
 def _lane_reduce(L, nw, k):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Fold every lane's outputs at sample ``k`` into its extremes, first indices, sums of
     squares and counts (loops as :func:`_lane_step`'s)."""
@@ -538,6 +563,72 @@ def regime_kernel(  # type: ignore[no-untyped-def]
     left its regime then take their event step one by one (a lane past the batch's end repeats
     the last variant, its results unused)."""
     W = LANES
+    nD = dk.shape[1] + 1
+    nT = 2 if unilateral else 1
+    n_reg = (sk.shape[1] + 1) * nD * nT
+    RC = np.empty((W, n_reg, N_RC + N_INFO))
+    have = np.zeros((W, n_reg), dtype=np.bool_)
+    L = np.zeros(N_ROWS * W)
+    bs = np.empty(W, dtype=np.int64)
+    E = np.empty((7, 7))
+    E2 = np.empty((7, 7))
+    z = np.empty(7)
+    T = np.empty(7)
+    Dd = np.empty(7)
+    D0 = np.empty(5)
+    P0 = np.empty(5)
+    D1 = np.empty(5)
+    P1 = np.empty(5)
+    _run_chunks(
+        c_lo, c_hi, var, sk, sK, sF, dk, dC, dF, unilateral, row, scale, road, dt, do_env,
+        do_hist, hist_slot, red_f, red_i, counts, env_f, env_i, hist, RC, have, L, bs, E, E2, z,
+        T, Dd, D0, P0, D1, P1,
+    )  # fmt: skip
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
+def _run_chunks(  # type: ignore[no-untyped-def]
+    c_lo,
+    c_hi,
+    var,
+    sk,
+    sK,
+    sF,
+    dk,
+    dC,
+    dF,
+    unilateral,
+    row,
+    scale,
+    road,
+    dt,
+    do_env,
+    do_hist,
+    hist_slot,
+    red_f,
+    red_i,
+    counts,
+    env_f,
+    env_i,
+    hist,
+    RC,
+    have,
+    L,
+    bs,
+    E,
+    E2,
+    z,
+    T,
+    Dd,
+    D0,
+    P0,
+    D1,
+    P1,
+):  # pragma: no cover - compiled
+    """The loops of :func:`regime_kernel` on its work arrays, compiled without reference
+    counting (no array is allocated here: the helpers' array arguments cost no atomic
+    increments and decrements)."""
+    W = LANES
     nw = min(LANES, road.shape[0] * LANES)  # = LANES, as a run-time value
     B = var.shape[0]
     N = road.shape[1]
@@ -554,19 +645,6 @@ def regime_kernel(  # type: ignore[no-untyped-def]
                 env_f[N_OUT + q, k] = np.inf
                 env_i[q, k] = -1
                 env_i[N_OUT + q, k] = -1
-    RC = np.empty((W, n_reg, N_RC + N_INFO))
-    have = np.zeros((W, n_reg), dtype=np.bool_)
-    L = np.zeros(N_ROWS * W)
-    bs = np.empty(W, dtype=np.int64)
-    E = np.empty((7, 7))
-    E2 = np.empty((7, 7))
-    z = np.empty(7)
-    T = np.empty(7)
-    Dd = np.empty(7)
-    D0 = np.empty(5)
-    P0 = np.empty(5)
-    D1 = np.empty(5)
-    P1 = np.empty(5)
     for c in range(c_lo, c_hi):
         b0 = c * W
         nv = min(W, B - b0)
@@ -587,6 +665,8 @@ def regime_kernel(  # type: ignore[no-untyped-def]
                 L[(_I + q) * W + j] = 0.0
             for q in range(4):
                 L[(_CNT + q) * W + j] = 0.0
+            L[_SEG * W + j] = 0.0
+            L[(_SEG + 1) * W + j] = 0.0
             _enter(j, b, u0, u0, 0.0, 0.0, u0, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral,
                    h, RC, have, L, E, E2, z, T, Dd)  # fmt: skip
         for k in range(N):
@@ -616,13 +696,15 @@ def regime_kernel(  # type: ignore[no-untyped-def]
                 if L[_OK * W + j] == 0.0:
                     b = bs[j]
                     L[(_CNT + 3) * W + j] += 1.0
-                    x0, x1, x2, x3 = _event_step(
+                    x0, x1, x2, x3, iS, iD = _event_step(
                         b, L[_X * W + j], L[(_X + 1) * W + j], L[(_X + 2) * W + j],
                         L[(_X + 3) * W + j], L[_XN * W + j], L[(_XN + 1) * W + j],
                         L[(_XN + 2) * W + j], L[(_XN + 3) * W + j], L[_U0 * W + j],
-                        L[_U1 * W + j], h, var, sk, sK, sF, dk, dC, dF, unilateral, z, T, Dd,
-                        D0, P0, D1, P1,
+                        L[_U1 * W + j], h, int(L[_SEG * W + j]), int(L[(_SEG + 1) * W + j]),
+                        var, sk, sK, sF, dk, dC, dF, unilateral, z, T, Dd, D0, P0, D1, P1,
                     )  # fmt: skip
+                    L[_SEG * W + j] = float(iS)
+                    L[(_SEG + 1) * W + j] = float(iD)
                     _enter(j, b, x0, x1, x2, x3, L[_U1 * W + j], nT, nD, var, sk, sK, sF, dk,
                            dC, dF, unilateral, h, RC, have, L, E, E2, z, T, Dd)  # fmt: skip
             for j in range(W):
@@ -637,7 +719,7 @@ def regime_kernel(  # type: ignore[no-untyped-def]
                 counts[b, q] = int(L[(_CNT + q) * W + j])
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
 def _event_step(  # type: ignore[no-untyped-def]
     b,
     x0,
@@ -651,6 +733,8 @@ def _event_step(  # type: ignore[no-untyped-def]
     u0,
     u1,
     h,
+    iS,
+    iD,
     var,
     sk,
     sK,
@@ -669,8 +753,9 @@ def _event_step(  # type: ignore[no-untyped-def]
 ):  # pragma: no cover - compiled
     """The interval ``[0, h]`` from state ``x`` in pieces: each piece in its regime by Taylor
     series, cut at the first boundary its cubic Hermite interpolant reaches (module docstring).
-    ``e``: the end of the first piece, the exact step in the start regime. Returns the state at
-    ``h``."""
+    ``e``: the end of the first piece, the exact step in the start regime; ``iS``, ``iD``: the
+    start regime's segments (or neighbours: the search's start). Returns the state at ``h`` and
+    the segments of the last piece's regime."""
     im1, im2, k1, k2, W = var[b, 0], var[b, 1], var[b, 2], var[b, 3], var[b, 4]
     nsk = sk.shape[1]
     ndk = dk.shape[1]
@@ -679,8 +764,8 @@ def _event_step(  # type: ignore[no-untyped-def]
     s = x0 - x1
     v = x2 - x3
     raw = W + k2 * (u0 - x1)
-    iS = _segment(sk[b], nsk, s)
-    iD = _segment(dk[b], ndk, v)
+    iS = _segment(sk[b], nsk, s, iS)
+    iD = _segment(dk[b], ndk, v, iD)
     iT = 1 if (unilateral and raw <= 0.0) else 0
     y0, y1, y2, y3 = x0, x1, x2, x3
     piece = 0
@@ -761,4 +846,4 @@ def _event_step(  # type: ignore[no-untyped-def]
             iD += 1
         else:
             iT = 1 - iT
-    return y0, y1, y2, y3
+    return y0, y1, y2, y3, iS, iD
