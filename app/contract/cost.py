@@ -162,9 +162,13 @@ the envelopes and the bound points included (the paper case: 51,699 simulations 
 KERNEL_SHARE_OF_STEP: float = 0.55
 """The simulation's share of a quarter-car time-domain evaluation in a run (the bare kernel's
 1.1e8 steps/s per core against the run's 6e7): the part a model's ``step_cost`` scales."""
-NONLINEAR_STEP_COST: float = 25.0
-"""The quarter car's kernel cost with nonlinear elements engaged, relative to the linear kernel
-(benchmarks/bench_nonlinear.py: its RK4 substeps against the exact linear step, ~25 times)."""
+NONLINEAR_STEP_COST: float = 12.0
+"""The quarter car's kernel cost with nonlinear elements engaged, relative to the linear kernel:
+the paper-nonlinear preset against the paper preset in one session (7.1 times the run time per
+simulation, 20.8 s for 26,488 simulations against 5.9 s for 53,092, at a load average of 2.9;
+``1 - KERNEL_SHARE_OF_STEP + KERNEL_SHARE_OF_STEP·12`` = 7.1). The bare kernels differ by
+about 6 on the class-E road of benchmarks/bench_nonlinear.py (exact steps per regime, ~5 % of
+the intervals event steps); the rest is the elements' extra outputs and counts."""
 RIDE_NONLINEAR_STEP_FACTOR: float = 150.0
 """A ride model's kernel cost with nonlinear elements, relative to its own linear kernel (RK4
 substeps on 4 to 8 degrees of freedom against the exact linear step; a nonlinear damper takes
