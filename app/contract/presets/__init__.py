@@ -195,8 +195,7 @@ def _paper_nonlinear() -> dict[str, Any]:
     and rebound (30 mm), on a class D road (G0 triangular 512, 1024, 2048e-6 m³) at the paper's
     20 m/s. Bounds of the peak acceleration with the stop impacts, the working space and the
     contact force, and the possibility of lift-off from ``airborne_fraction``; the search budget
-    of the quick preset (a run costs some 7 times
-    the linear one's per simulation: about 20 s)."""
+    of the quick preset (a simulation costs some 7 times the linear one's: about 20 s)."""
     spec = copy.deepcopy(_paper())
     spec["name"] = "paper-case-nonlinear"
     model = spec["model"]
