@@ -423,22 +423,46 @@ ActiveState = Literal["airborne", "bump_stop", "rebound_stop"]
 the wheel off the road (with the linear tire: a negative contact force), the suspension on its
 bump stop, on its rebound stop."""
 
+CornerActiveState = Literal[
+    "front_airborne",
+    "front_bump_stop",
+    "front_rebound_stop",
+    "rear_airborne",
+    "rear_bump_stop",
+    "rear_rebound_stop",
+    "front_left_airborne",
+    "front_left_bump_stop",
+    "front_left_rebound_stop",
+    "front_right_airborne",
+    "front_right_bump_stop",
+    "front_right_rebound_stop",
+    "rear_left_airborne",
+    "rear_left_bump_stop",
+    "rear_left_rebound_stop",
+    "rear_right_airborne",
+    "rear_right_bump_stop",
+    "rear_right_rebound_stop",
+]
+"""The states of a half or full car's elements, per corner (``<corner>_<state>``, the corner
+``front``/``rear`` of the half car, ``front_left`` ... ``rear_right`` of the full car, the state
+an :data:`ActiveState`): the names of the ride simulation's ``fractions``."""
+
 
 class WorstCaseHistory(_Model):
     """The history of an output for the input point of one of its extreme bounds (the car whose
     minimum is the lower bound, or whose maximum the upper one, at ``alpha``), re-simulated, with
-    the time its nonlinear elements act: per state (:data:`ActiveState`, those the model has) the
-    intervals ``[[t_start, t_end], ...]`` [s] and their total [s] (the nonlinear quarter car
-    only)."""
+    the time its nonlinear elements act: per state the intervals ``[[t_start, t_end], ...]`` [s]
+    and their total [s] (the nonlinear models only): the quarter car's :data:`ActiveState`, a
+    half or full car's per corner (:data:`CornerActiveState`), those the model has."""
 
     alpha: float
     side: Literal["lower", "upper"]
     point: dict[str, float] = Field(description="the uncertain inputs' values of the car")
     values: _PackedFloats = Field(description="the output at every time step, float64")
-    active: dict[ActiveState, list[tuple[float, float]]] = Field(
+    active: dict[ActiveState | CornerActiveState, list[tuple[float, float]]] = Field(
         default_factory=dict, description="per state, the intervals [t_start, t_end] [s] in it"
     )
-    active_time: dict[ActiveState, float] = Field(
+    active_time: dict[ActiveState | CornerActiveState, float] = Field(
         default_factory=dict, description="per state, the total time in it [s]"
     )
 

@@ -17,7 +17,7 @@ road-input matrix ``F``), batched over ``B`` variants. On it:
 * nonlinear corner elements — per axle the quarter car's unilateral tire, bilinear, degressive
   or table damper and bump and rebound stops (:class:`RideNonlinearSetup`,
   :func:`simulate_ride_nonlinear`: RK4 with kink splitting, the exact linear step where no
-  element is in reach);
+  element is in reach; :func:`ride_activity_gaps`: when each corner's elements act);
 * ISO 2631-1 — ``W_k`` on vertical and ``W_e`` on rotational accelerations, and the point
   vibration total value (:func:`ride_vibration_total`).
 
@@ -78,6 +78,7 @@ from app.engine.ride._nonlinear import (
     RIDE_FRACTIONS,
     RIDE_THETA,
     RideNonlinearSetup,
+    ride_activity_gaps,
     ride_element_parameters,
     simulate_ride_nonlinear,
 )
@@ -137,6 +138,7 @@ __all__ = [
     "half_car",
     "modal_frequencies",
     "response_psd",
+    "ride_activity_gaps",
     "ride_element_parameters",
     "ride_model_type",
     "ride_response_moments",

@@ -30,7 +30,13 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from app.engine.nonlinear import ELEMENT_PARAMETERS, Elements, NonlinearSetup, hinge_form
+from app.engine.nonlinear import (
+    ELEMENT_PARAMETERS,
+    Elements,
+    NonlinearSetup,
+    activity_gaps,
+    hinge_form,
+)
 from app.engine.ride._elements import RideModel
 from app.engine.ride._nlkernel import (
     K_ACC,
@@ -70,6 +76,7 @@ __all__ = [
     "RIDE_FRACTIONS",
     "RIDE_THETA",
     "RideNonlinearSetup",
+    "ride_activity_gaps",
     "ride_element_parameters",
     "simulate_ride_nonlinear",
 ]
@@ -107,6 +114,42 @@ def ride_element_parameters() -> tuple[str, ...]:
 
 def _axle(corner: str) -> str:
     return "front" if corner.startswith("front") else "rear"
+
+
+def ride_activity_gaps(
+    model: RideModel,
+    elements: Mapping[str, Elements],
+    histories: Mapping[str, ArrayLike],
+    g: ArrayLike = 9.81,
+) -> dict[str, FloatArray]:
+    """The switching functions ``(B, N)`` of every corner's element states, keyed
+    ``<corner>_<state>`` as :func:`simulate_ride_nonlinear`'s ``fractions``: per corner the
+    quarter car's (:func:`app.engine.nonlinear.activity_gaps`) with its axle's ``elements``,
+    ``airborne`` always, each stop its axle has. Positive exactly at the samples the kernel
+    counts in the state: ``airborne`` where ``k2·(z_wheel − ξ) − W > 0`` (the contact force
+    before the tire's clip negative; ``W`` the corner's static load from ``model``'s
+    equilibrium under ``g``, ``k2`` its tire's rate), ``bump_stop`` where
+    ``−δ − clearance > 0``, ``rebound_stop`` where ``δ − clearance > 0`` (``δ`` the corner's
+    working space, the clearance its axle's stop's).
+
+    ``model`` is the ride model the batch was simulated with (its damping does not enter);
+    ``histories`` holds ``<corner>_working_space`` and ``<corner>_road_holding`` ``(B, N)``
+    [m] of every corner (:func:`simulate_ride_nonlinear` with ``histories=True``)."""
+    B = len(model)
+    grav = _per_variant("g", g, B)
+    out: dict[str, FloatArray] = {}
+    for c in model.inputs:
+        gaps = activity_gaps(
+            elements[_axle(c)],
+            {
+                "working_space": histories[f"{c}_working_space"],
+                "road_holding": histories[f"{c}_road_holding"],
+            },
+            model.static_force(f"tire_{c}", grav),
+            model.stiffness[f"tire_{c}"],
+        )
+        out |= {f"{c}_{state}": gap for state, gap in gaps.items()}
+    return out
 
 
 @dataclass(frozen=True)

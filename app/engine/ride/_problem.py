@@ -25,7 +25,12 @@ from app.engine.iso2631 import vibration_total
 from app.engine.ride._codegen import KernelSpec
 from app.engine.ride._coherence import Coherence, default_coherence
 from app.engine.ride._models import RideModelType
-from app.engine.ride._nonlinear import AXLES, RideNonlinearSetup, simulate_ride_nonlinear
+from app.engine.ride._nonlinear import (
+    AXLES,
+    RideNonlinearSetup,
+    ride_activity_gaps,
+    simulate_ride_nonlinear,
+)
 from app.engine.ride._roads import RideIso8608Road, RideProfileRoad, TrackSynthesis
 from app.engine.ride._simulate import simulate_ride
 from app.engine.ride._statespace import fused_kernel_spec, fused_system, kernel_spec, state_space
@@ -276,6 +281,25 @@ class RideProblem:
         """Static corner loads ``(B,)`` [N] keyed by corner
         (:meth:`RideModelType.static_corner_loads`)."""
         return self.model.static_corner_loads(self.values(values or {}))
+
+    def activity_gaps(
+        self, batch: Mapping[str, ArrayLike], histories: Mapping[str, ArrayLike]
+    ) -> dict[str, FloatArray]:
+        """The switching functions ``(B, N)`` of every corner's element states
+        (:func:`~app.engine.ride._nonlinear.ride_activity_gaps`, keyed as the simulation's
+        ``fractions``) of the batch's cars, from their ``histories`` (those of
+        :meth:`simulate` with ``histories=True`` and every corner's ``working_space`` and
+        ``road_holding`` among :attr:`outputs`); needs the problem's nonlinear setup."""
+        if self.nonlinear is None:
+            raise ValueError("the activity of the elements needs a nonlinear setup")
+        values = self.values(batch)
+        undamped = {**values, **{f"model.{a}.c1": 0.0 * values[f"model.{a}.c1"] for a in AXLES}}
+        return ride_activity_gaps(
+            self.model.build(undamped),
+            self.nonlinear.elements(values),
+            histories,
+            values["model.g"],
+        )
 
     def vibration_total(self, result: SimulationResult) -> FloatArray:
         """``a_v`` [m/s²] ``(B,)`` of a result simulated with ``weighted_rms=True``."""

@@ -1,7 +1,9 @@
-"""The ``elements`` figure: the force laws of the quarter car's nonlinear elements as the spec
-gives them, at the peak values of their fuzzy rates and clearances: the damper's force over the
-relative velocity, the stops' forces over the working space (the bump stop's in compression,
-drawn negative: it pushes the masses apart)."""
+"""The ``elements`` figure: the force laws of the nonlinear elements as the spec gives them, at
+the peak values of their fuzzy rates and clearances: the damper's force over the relative
+velocity, the stops' forces over the working space (the bump stop's in compression, drawn
+negative: it pushes the masses apart). The quarter car's one set (``model``), or a half or full
+car's per axle (``model.front``, ``model.rear``: the front's solid, the rear's dashed and named
+by their axle; a full car's left and right corner share their axle's)."""
 
 from __future__ import annotations
 
@@ -41,10 +43,24 @@ def _model(result: AnalysisResult) -> dict[str, Any]:
     return model if isinstance(model, dict) else {}
 
 
-def has_elements(result: AnalysisResult, _: str | None = None) -> bool:
-    """Whether the spec's quarter car has a nonlinear damper or a stop."""
+_ELEMENT_KEYS = ("damper", "bump_stop", "rebound_stop")
+#: The axles of a ride model and each one's line dash.
+_AXLE_DASH = {"front": "solid", "rear": "dash"}
+
+
+def _sections(result: AnalysisResult) -> list[tuple[str, dict[str, Any]]]:
+    """The model sections whose elements the figure draws, ``(axle, section)``: the quarter
+    car's ``("", model)``, a ride model's ``("front", model.front)`` and
+    ``("rear", model.rear)`` (those with a damper or a stop)."""
     m = _model(result)
-    return any(isinstance(m.get(k), dict) for k in ("damper", "bump_stop", "rebound_stop"))
+    sections = [("", m)] + [(a, m[a]) for a in _AXLE_DASH if isinstance(m.get(a), dict)]
+    return [(a, s) for a, s in sections if any(isinstance(s.get(k), dict) for k in _ELEMENT_KEYS)]
+
+
+def has_elements(result: AnalysisResult, _: str | None = None) -> bool:
+    """Whether the spec's model has a nonlinear damper or a stop (the quarter car's, or one at
+    an axle of a half or full car)."""
+    return bool(_sections(result))
 
 
 def _damper_curve(damper: dict[str, Any], v: np.ndarray) -> np.ndarray | None:
@@ -61,46 +77,52 @@ def _damper_curve(damper: dict[str, Any], v: np.ndarray) -> np.ndarray | None:
 
 def fig_elements(result: AnalysisResult, _: str | None = None) -> go.Figure:
     """Damper force over the relative velocity (rebound positive) and stop forces over the
-    working space, at the peak values."""
-    m = _model(result)
+    working space, at the peak values; a ride model's per axle (front solid, rear dashed)."""
     fig = new_figure(
         2, ["damper force over the relative velocity", "stop forces over the working space"]
     )
-    damper = m.get("damper")
-    if isinstance(damper, dict):
-        v = np.linspace(-1.5, 1.5, 301)
-        f = _damper_curve(damper, v)
-        if f is not None:
+    for axle, section in _sections(result):
+        where = f"{axle} " if axle else ""
+        dash = _AXLE_DASH.get(axle, "solid")
+        damper = section.get("damper")
+        if isinstance(damper, dict):
+            v = np.linspace(-1.5, 1.5, 301)
+            f = _damper_curve(damper, v)
+            if f is not None:
+                fig.add_trace(
+                    go.Scatter(
+                        x=float_series(v),
+                        y=float_series(f),
+                        mode="lines",
+                        name=f"{where}{damper.get('type', 'bilinear')} damper",
+                        legendgroup=axle or None,
+                        line={"color": COLORS["shape"], "dash": dash},
+                    ),
+                    row=1,
+                    col=1,
+                )
+        for key, sign, color in (("bump_stop", -1.0, "lower"), ("rebound_stop", 1.0, "upper")):
+            stop = section.get(key)
+            gap = _peak(stop.get("clearance")) if isinstance(stop, dict) else None
+            if not isinstance(stop, dict) or gap is None:
+                continue
+            table = [tuple(p) for p in stop.get("table", ADAMS_STOP_TABLE)]
+            depth = np.linspace(0.0, float(table[-1][0]), 200)
+            force = table_force(table, depth)
             fig.add_trace(
                 go.Scatter(
-                    x=float_series(v),
-                    y=float_series(f),
+                    x=float_series(sign * (gap + depth)),
+                    y=float_series(sign * force),
                     mode="lines",
-                    name=f"{damper.get('type', 'bilinear')} damper",
-                    line={"color": COLORS["shape"]},
+                    name=f"{where}{key.replace('_', ' ')} (clearance {1000 * gap:.3g} mm)",
+                    legendgroup=axle or None,
+                    line={"color": COLORS[color], "dash": dash},
                 ),
-                row=1,
+                row=2,
                 col=1,
             )
-    for key, sign, color in (("bump_stop", -1.0, "lower"), ("rebound_stop", 1.0, "upper")):
-        stop = m.get(key)
-        gap = _peak(stop.get("clearance")) if isinstance(stop, dict) else None
-        if not isinstance(stop, dict) or gap is None:
-            continue
-        table = [tuple(p) for p in stop.get("table", ADAMS_STOP_TABLE)]
-        depth = np.linspace(0.0, float(table[-1][0]), 200)
-        force = table_force(table, depth)
-        fig.add_trace(
-            go.Scatter(
-                x=float_series(sign * (gap + depth)),
-                y=float_series(sign * force),
-                mode="lines",
-                name=f"{key.replace('_', ' ')} (clearance {1000 * gap:.3g} mm)",
-                line={"color": COLORS[color]},
-            ),
-            row=2,
-            col=1,
-        )
+    kind = _model(result).get("type")
+    per = {"full_car": "each corner's (left and right alike)", "half_car": "each axle's"}
     fig.update_xaxes(title_text="relative velocity z1' − z2' [m/s] (rebound +)", row=1, col=1)
     fig.update_yaxes(title_text="force [N]", row=1, col=1)
     fig.update_xaxes(title_text="working space z1 − z2 [m] (extension +)", row=2, col=1)
@@ -108,6 +130,7 @@ def fig_elements(result: AnalysisResult, _: str | None = None) -> go.Figure:
     return finish_figure(
         fig,
         "The nonlinear elements' force laws",
-        "at the peak values of their fuzzy rates and clearances",
+        "at the peak values of their fuzzy rates and clearances"
+        + (f"; front solid, rear dashed, {per[kind]}" if kind in per else ""),
         rows=2,
     )

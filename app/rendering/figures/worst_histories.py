@@ -1,8 +1,12 @@
-"""The worst-case histories of the nonlinear quarter car (``worst-histories-<out>``): the output
-over time for the car at its widest cut's upper bound and the one at its lower bound, each with
-the time its bump stop, rebound stop and lift-off act shaded (one legend entry per state, the
-total time per state in the subtitle). Only results with ``worst_histories`` have it (the linear
-models have none)."""
+"""The worst-case histories of the nonlinear models (``worst-histories-<out>``): the output over
+time for the car at its widest cut's upper bound and the one at its lower bound, each with the
+time its bump stop, rebound stop and lift-off act shaded (one legend entry per state, the total
+time per state in the subtitle). A half or full car's states are per corner
+(``front_left_airborne``, ...): each corner shades its own horizontal lane of the plot (top to
+bottom front left, front right, rear left, rear right; the half car's front, rear), in the
+state's colour, one legend entry per corner and state (``front left: on the bump stop``), the
+subtitle the states that occur. Only results with ``worst_histories`` have it (the linear models
+have none)."""
 
 from __future__ import annotations
 
@@ -27,7 +31,14 @@ from app.rendering.figures.style import (
     time_axis,
 )
 
-__all__ = ["STATE_COLORS", "fig_worst_histories", "has_worst_histories", "state_label"]
+__all__ = [
+    "CORNERS",
+    "STATE_COLORS",
+    "fig_worst_histories",
+    "has_worst_histories",
+    "split_state",
+    "state_label",
+]
 
 STATE_COLORS: dict[str, str] = {
     "airborne": "#e7298a",
@@ -39,14 +50,36 @@ STATE_COLORS: dict[str, str] = {
 _SIDE_WORDS = {"upper": "car at the upper bound (its maximum)", "lower": "car at the lower bound"}
 
 
-def state_label(state: str, result: AnalysisResult) -> str:
+#: The corners of the ride models in their lanes' order, top to bottom.
+CORNERS: tuple[str, ...] = ("front", "front_left", "front_right", "rear", "rear_left", "rear_right")
+
+
+def split_state(key: str) -> tuple[str, str]:
+    """``(corner, state)`` of an ``active`` key: ``("", "airborne")`` for the quarter car's
+    ``airborne``, ``("front_left", "bump_stop")`` for ``front_left_bump_stop``."""
+    for state in STATE_COLORS:
+        if key == state:
+            return "", state
+        if key.endswith(f"_{state}"):
+            return key[: -len(state) - 1], state
+    raise ValueError(f"not an element state: {key!r}")
+
+
+def state_label(state: str, result: AnalysisResult, corner: str = "") -> str:
     """``lift-off``, ``on the bump stop``, ``on the rebound stop`` (with the linear tire the
-    lift-off is the negative contact force the linear model gives instead)."""
+    lift-off is the negative contact force the linear model gives instead); a ride model's
+    ``corner`` (``front_left``, ...) prefixed (``front left: lift-off``), its axle's tire."""
     if state == "airborne":
         model = result.spec.get("model")
-        tire = model.get("tire") if isinstance(model, dict) else None
-        return "lift-off" if tire == "unilateral" else "contact force < 0 (linear tire)"
-    return {"bump_stop": "on the bump stop", "rebound_stop": "on the rebound stop"}[state]
+        section = model if isinstance(model, dict) else {}
+        if corner:
+            axle = section.get("front" if corner.startswith("front") else "rear")
+            section = axle if isinstance(axle, dict) else {}
+        tire = section.get("tire")
+        words = "lift-off" if tire == "unilateral" else "contact force < 0 (linear tire)"
+    else:
+        words = {"bump_stop": "on the bump stop", "rebound_stop": "on the rebound stop"}[state]
+    return f"{corner.replace('_', ' ')}: {words}" if corner else words
 
 
 def has_worst_histories(result: AnalysisResult, output: str | None) -> bool:
@@ -67,8 +100,24 @@ def _bands(
 
 
 def _totals(result: AnalysisResult, w: WorstCaseHistory) -> str:
-    parts = [f"{state_label(s, result)} {t:.3g} s" for s, t in w.active_time.items()]
+    """The time in each state (a ride model's: those that occur)."""
+    parts = [
+        f"{state_label(state, result, corner)} {t:.3g} s"
+        for key, t in w.active_time.items()
+        for corner, state in [split_state(key)]
+        if not corner or t > 0.0
+    ]
     return ", ".join(parts) if parts else "no element state"
+
+
+def _lanes(keys: list[str], lo: float, hi: float) -> dict[str, tuple[float, float]]:
+    """The vertical extent of each corner's bands: the quarter car's the whole ``[lo, hi]``, a
+    ride model's corners one lane each of equal height, in :data:`CORNERS` order top down."""
+    corners = [c for c in CORNERS if any(split_state(k)[0] == c for k in keys)]
+    if not corners:
+        return {"": (lo, hi)}
+    h = (hi - lo) / len(corners)
+    return {c: (hi - (i + 1) * h, hi - i * h) for i, c in enumerate(corners)}
 
 
 def fig_worst_histories(result: AnalysisResult, output: str | None) -> go.Figure:
@@ -93,10 +142,12 @@ def fig_worst_histories(result: AnalysisResult, output: str | None) -> go.Figure
         pad = 0.05 * (hi - lo) if hi > lo else max(abs(hi), 1.0) * 0.05
         lo, hi = lo - pad, hi + pad
         where: dict[str, Any] = {} if len(rows) == 1 else {"row": r, "col": 1}
-        for state, iv in w.active.items():
+        lanes = _lanes(list(w.active), lo, hi)
+        for key, iv in w.active.items():
             if not iv:
                 continue
-            xs, ys = _bands(iv, lo, hi)
+            corner, state = split_state(key)
+            xs, ys = _bands(iv, *lanes[corner])
             color = STATE_COLORS[state]
             fig.add_trace(
                 go.Scatter(
@@ -106,14 +157,14 @@ def fig_worst_histories(result: AnalysisResult, output: str | None) -> go.Figure
                     line={"width": 0, "color": color},
                     fill="toself",
                     fillcolor=rgba_color(color, 0.25),
-                    name=state_label(state, result),
-                    legendgroup=state,
-                    showlegend=state not in shown,
+                    name=state_label(state, result, corner),
+                    legendgroup=key,
+                    showlegend=key not in shown,
                     hoverinfo="name",
                 ),
                 **where,
             )
-            shown.add(state)
+            shown.add(key)
         color = COLORS[w.side]
         fig.add_trace(
             go.Scatter(
@@ -129,9 +180,15 @@ def fig_worst_histories(result: AnalysisResult, output: str | None) -> go.Figure
         fig.update_yaxes(range=[lo, hi], title_text=axis_title(label, out.unit), **where)
         fig.update_xaxes(title_text="time [s]", **where)
     sub = "; ".join(f"{w.side} bound's car: {_totals(result, w)}" for w in rows)
+    corners = [c for c in _lanes([k for w in rows for k in w.active], 0.0, 1.0) if c]
+    where_words = (
+        f" (each corner in its lane, top down: {', '.join(c.replace('_', ' ') for c in corners)})"
+        if corners
+        else ""
+    )
     return finish_figure(
         fig,
         f"{capitalized(label)}: worst-case histories and the elements' activity [{unit}]",
-        "shaded: the time each element acts; " + sub,
+        f"shaded: the time each element acts{where_words}; " + sub,
         rows=len(rows),
     )
