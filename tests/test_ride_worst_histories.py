@@ -264,7 +264,7 @@ def test_the_worst_histories_figure_shades_each_corner_in_its_lane(
             band = next(t for t in bands if t.legendgroup == key and t.xaxis == "x")
             i = corners.index(corner)
             ys = {y for y in band.y if y is not None}
-            assert sorted(ys) == pytest.approx([hi - (i + 1) * lane, hi - i * lane])
+            assert hi - (i + 1) * lane < min(ys) < max(ys) < hi - i * lane
             starts = [x for x in band.x if x is not None][0::5]
             assert starts == [t0 for t0, _ in iv]
             words = {"airborne": "lift-off", "bump_stop": "on the bump stop",

@@ -99,25 +99,38 @@ def _bands(
     return xs, ys
 
 
+def _abbreviation(corner: str) -> str:
+    """``FL`` for ``front_left``, ``F`` for the half car's ``front``."""
+    return "".join(w[0].upper() for w in corner.split("_"))
+
+
 def _totals(result: AnalysisResult, w: WorstCaseHistory) -> str:
-    """The time in each state (a ride model's: those that occur)."""
-    parts = [
-        f"{state_label(state, result, corner)} {t:.3g} s"
-        for key, t in w.active_time.items()
-        for corner, state in [split_state(key)]
-        if not corner or t > 0.0
-    ]
+    """The time in each state; a ride model's per state, the corners it occurs at by their
+    abbreviations (``lift-off FL 0.091 s, RR 0.29 s``)."""
+    per: dict[str, list[str]] = {}
+    parts: list[str] = []
+    for key, t in w.active_time.items():
+        corner, state = split_state(key)
+        if not corner:
+            parts.append(f"{state_label(state, result)} {t:.3g} s")
+        elif t > 0.0:
+            words = state_label(state, result, corner).split(": ", 1)[1].removeprefix("on the ")
+            per.setdefault(words, []).append(f"{_abbreviation(corner)} {t:.2g} s")
+    if per:  # a ride model's: its states apart
+        return "; ".join(f"{words} {', '.join(times)}" for words, times in per.items())
     return ", ".join(parts) if parts else "no element state"
 
 
 def _lanes(keys: list[str], lo: float, hi: float) -> dict[str, tuple[float, float]]:
     """The vertical extent of each corner's bands: the quarter car's the whole ``[lo, hi]``, a
-    ride model's corners one lane each of equal height, in :data:`CORNERS` order top down."""
+    ride model's corners one lane each of equal height, in :data:`CORNERS` order top down, the
+    bands within its middle nine tenths."""
     corners = [c for c in CORNERS if any(split_state(k)[0] == c for k in keys)]
     if not corners:
         return {"": (lo, hi)}
     h = (hi - lo) / len(corners)
-    return {c: (hi - (i + 1) * h, hi - i * h) for i, c in enumerate(corners)}
+    # a gap of a tenth of a lane between neighbours (the same state's colour apart)
+    return {c: (hi - (i + 1) * h + 0.05 * h, hi - i * h - 0.05 * h) for i, c in enumerate(corners)}
 
 
 def fig_worst_histories(result: AnalysisResult, output: str | None) -> go.Figure:
@@ -165,6 +178,19 @@ def fig_worst_histories(result: AnalysisResult, output: str | None) -> go.Figure
                 **where,
             )
             shown.add(key)
+        for corner, (y0, y1) in lanes.items():
+            if corner:  # a ride model's lane named at its right end
+                axis = "" if r == 1 else str(r)
+                fig.add_annotation(
+                    x=1.0,
+                    xref=f"x{axis} domain",
+                    y=0.5 * (y0 + y1),
+                    yref=f"y{axis}",
+                    text=_abbreviation(corner),
+                    xanchor="left",
+                    showarrow=False,
+                    font={"size": 10},
+                )
         color = COLORS[w.side]
         fig.add_trace(
             go.Scatter(
@@ -179,16 +205,17 @@ def fig_worst_histories(result: AnalysisResult, output: str | None) -> go.Figure
         )
         fig.update_yaxes(range=[lo, hi], title_text=axis_title(label, out.unit), **where)
         fig.update_xaxes(title_text="time [s]", **where)
-    sub = "; ".join(f"{w.side} bound's car: {_totals(result, w)}" for w in rows)
     corners = [c for c in _lanes([k for w in rows for k in w.active], 0.0, 1.0) if c]
-    where_words = (
-        f" (each corner in its lane, top down: {', '.join(c.replace('_', ' ') for c in corners)})"
-        if corners
-        else ""
-    )
+    sides = [f"{w.side} bound's car: {_totals(result, w)}" for w in rows]
+    if corners:  # a ride model's: the lanes named, the sides as sentences
+        names = ", ".join(f"{_abbreviation(c)} {c.replace('_', ' ')}" for c in corners)
+        sub = f"shaded: the time each element acts, each corner in its lane (top down {names}). "
+        sub += ". ".join(capitalized(t) for t in sides)
+    else:
+        sub = "shaded: the time each element acts; " + "; ".join(sides)
     return finish_figure(
         fig,
         f"{capitalized(label)}: worst-case histories and the elements' activity [{unit}]",
-        f"shaded: the time each element acts{where_words}; " + sub,
+        sub,
         rows=len(rows),
     )
