@@ -13,29 +13,38 @@ regime (the elements are piecewise linear) and integrates the ~5 % of *event* in
 a knot is crossed, in pieces by Taylor series; its error against ``solve_ivp`` is 1e-11 to
 9e-10 of each output's range (tests/test_nonlinear.py).
 
-Measured (2 shared CPUs, load average 2.3; the first call compiles in 11-17 s, 0.2 s from the
-cache): ``nonlinear_sims_per_s_per_core=4071.9 ratio_vs_linear=0.1624`` (another run 3,994/s,
-0.154; the linear kernel's throughput varies the ratio: 0.10-0.16), 5.0 % event intervals,
-``ratio_vs_solve_ivp`` 10,300-11,400 (solve_ivp 0.35-0.40/s); at load 1.2, 3,970-4,330/s; the
-kernel alone 50-53 ms per call (4,800-5,100/s). The RK4 kernel (the degressive damper's,
+Measured (2 shared CPUs, load average 2.8; the first call compiles in 11-17 s, 0.2 s from the
+cache): the kernel 50.4-56.0 ms per call at best (4,570-5,080/s) against 54.7-59.5 ms of the
+Illinois root search in the same process, calls alternating (paired median 1.058-1.063 times
+faster); the script's own runs under that load ``nonlinear_sims_per_s_per_core=4432.7
+ratio_vs_linear=0.1047`` and 3,477/s (0.175: the linear kernel's throughput varies the ratio,
+19,800-42,300/s in those runs), 5.0 % event intervals; ``ratio_vs_solve_ivp`` 10,300-11,400
+(solve_ivp 0.35-0.40/s). The RK4 kernel (the degressive damper's,
 :mod:`app.engine.nonlinear._kernel`): 310/s against the linear kernel's 13,565/s at a load of
 1.0 (``ratio_vs_linear=0.0228``). Below the 10,000/s of issue 23.
 
 Where the time goes (cycle counters, ``llvm.readcyclecounter``, in an instrumented copy of the
-kernel; per counter the least of 9 calls, B = 256, ~156 M ticks per call): the event steps
-~620 ticks each and the re-entry into the new regime ~120 (127,500 events per call; with the
-dispatch over the lanes 67 % of the call: a scalar, latency-bound chain of two Taylor series,
-~270 ticks together, the root of the cubic ~120, the rest the pieces' set-up and boundary
-tests, then the knot search, the copy of the regime's 41 values into the lane rows and the
-regime coefficients on first use), the exact-step vector loop 9 % (vectorized 4-wide, ~5.5
-ticks per lane and step), the reductions 6 %, the road loads 4.5 %. Every function of the kernel
+kernel; per counter the least of 9 calls, B = 256, ~156 M ticks per call, with the Illinois
+root search): the event steps ~620 ticks each and the re-entry into the new regime ~120
+(127,500 events per call; with the dispatch over the lanes 67 % of the call: a scalar,
+latency-bound chain of two Taylor series, ~270 ticks together, the root of the cubic ~120, the
+rest the pieces' set-up and boundary tests, then the knot search, the copy of the regime's 41
+values into the lane rows and the regime coefficients on first use), the exact-step vector
+loop 9 % (vectorized 4-wide, ~5.5 ticks per lane and step), the reductions 6 %, the road loads
+4.5 %. The root search is the event's costliest part for its latency (1.01 searches per event,
+5.1 evaluations of the cubic each by Illinois, each behind a division; one secant step in its
+place, for timing only, takes 19 % off the call): Newton's method from the regula falsi point,
+and no derivative roots where the interval is one monotone piece, take 6 % off. The Taylor
+series are not (two interleaved chains of ``A²`` make one 15-25 % faster alone and the call
+no faster: the out-of-order core already overlaps them). Every function of the kernel
 but its allocating wrapper is compiled without numba's reference counting: with it, each call
 of a helper increments and decrements its ~15 array arguments atomically, ~0.3 µs per event
 (104 ms per call instead of 61 ms, bitwise the same results). Without events the call takes
 22 ms (11,400/s): the event steps must be batched across lanes (SIMD) or made cheaper still
-to approach 10,000/s. They are real crossings (2.0 pieces per event; per variant ~500 in the
-10 s: the stop table's knots 38 %, the damper's ``v = 0`` 37 %, the tire's lift-off and
-landing 25 %), not to be made rarer exactly.
+to approach 10,000/s. They are real crossings (2.0 pieces per event, 0.2 % of them none and
+0.9 % more than one; per variant ~500 in the 10 s: the stop table's knots 38 %, the damper's
+``v = 0`` 37 %, the tire's lift-off and landing 25 %; the knots are minimal: collinear table
+points are none), not to be made rarer exactly.
 
 Compared, in the same run, with
 * the linear kernel (:func:`app.engine.simulate.simulate`) on the same batch and road (the

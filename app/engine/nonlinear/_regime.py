@@ -28,10 +28,13 @@ Per sample interval, for every lane of a chunk of LANES variants:
 * **an event step** otherwise, for that lane alone: the interval in pieces, each in its regime
   by the regime's Taylor series (terms to the bound 2^-53, substeps of ``h·ρ_r <= 1/2``; the
   first piece's end is the exact step already taken), cut at the first root of a boundary's
-  cubic Hermite interpolant in the piece (on its monotone pieces by regula falsi to 1e-14 of its
-  scale); the regime is switched across that boundary and the rest of the interval integrated
-  alike. The root's error (``O(h⁴)``) enters the state only at second order, since every
-  element force is continuous at its knots.
+  cubic Hermite interpolant in the piece (on its monotone pieces by Newton's method from the
+  regula falsi point, kept in the bracket, to 1e-14 of its scale; the interval is one
+  monotone piece, without the derivative's roots computed, when the derivative has one sign
+  at both ends and its vertex outside);
+  the regime is switched across that boundary and the rest of the interval integrated alike.
+  The root's error (``O(h⁴)``) enters the state only at second order, since every element
+  force is continuous at its knots.
 
 The error is rounding plus grazes shallower than the margin. tests/test_nonlinear.py measures
 it against ``solve_ivp`` (DOP853, rtol 1e-10, restarted at every sample) on lift-off roads
@@ -52,10 +55,9 @@ and every helper are compiled without numba's reference counting (:data:`_NO_NRT
 allocate nothing), so that a helper's array arguments cost no atomic increment and decrement
 per call (on the event path ~30 of them per event, about half its time); the re-entry into a
 regime is inlined and starts its knot searches from the lane's last segments. On the
-benchmark's class-E road a call of B = 256 variants over 10^4 samples takes 50-53 ms on one
-core (load average 1-2), 22 ms of it without the event steps (~0.2 µs each, ~0.25 µs with the
-re-entry into the new regime; the docstring of ``benchmarks/bench_nonlinear.py`` has the
-profile).
+benchmark's class-E road a call of B = 256 variants over 10^4 samples takes 50-56 ms on one
+core (load average 2.8), 22 ms of it without the event steps (~0.2 µs each with the re-entry
+into the new regime; the docstring of ``benchmarks/bench_nonlinear.py`` has the profile).
 """
 
 from __future__ import annotations
@@ -234,8 +236,9 @@ def _first_root(d0, p0, d1, p1, h):  # type: ignore[no-untyped-def]  # pragma: n
     """The first ``t`` in ``[0, 1]`` (fraction of ``h``) where the cubic Hermite interpolant of
     values ``d0 >= 0, d1`` and slopes ``p0, p1`` reaches 0, 2.0 if it stays above: its monotone
     pieces between the roots of its derivative, the first that ends at or below 0 searched by
-    regula falsi (Illinois) to 1e-14 of its scale (a root's error enters the result at second
-    order: the element forces are continuous)."""
+    Newton's method from the regula falsi point, kept in the bracket (bisection where a step
+    leaves it), to 1e-14 of its scale (a root's error enters the result at second order: the
+    element forces are continuous)."""
     c3 = 2.0 * (d0 - d1) + h * (p0 + p1)
     c2 = 3.0 * (d1 - d0) - h * (2.0 * p0 + p1)
     c1 = h * p0
@@ -248,7 +251,12 @@ def _first_root(d0, p0, d1, p1, h):  # type: ignore[no-untyped-def]  # pragma: n
     e1 = 2.0
     e2 = 2.0
     qa = 3.0 * c3
-    if qa != 0.0:
+    g1 = qa + 2.0 * c2 + c1  # the derivative at 1
+    if c1 * g1 > 0.0 and (c2 * c3 >= 0.0 or abs(c2) >= abs(qa)):
+        # the derivative keeps its sign at both ends and has its vertex outside (0, 1): no
+        # critical point inside
+        pass
+    elif qa != 0.0:
         disc = c2 * c2 - qa * c1
         if disc >= 0.0:
             sq = np.sqrt(disc)
@@ -266,12 +274,11 @@ def _first_root(d0, p0, d1, p1, h):  # type: ignore[no-untyped-def]  # pragma: n
         ghi = ((c3 * hi + c2) * hi + c1) * hi + d0
         if ghi <= 0.0:
             a, fa, bb, fb = lo, glo, hi, ghi
-            side = 0
             tol = 1.0e-14 * (abs(d0) + abs(d1) + h * (abs(p0) + abs(p1)))
+            t = (a * fb - bb * fa) / (fb - fa)
             for _ in range(60):
                 if bb - a <= 1.0e-13 or fa - fb <= tol:
                     break
-                t = (a * fb - bb * fa) / (fb - fa)
                 if not (t > a and t < bb):
                     t = 0.5 * (a + bb)
                 ft = ((c3 * t + c2) * t + c1) * t + d0
@@ -279,14 +286,9 @@ def _first_root(d0, p0, d1, p1, h):  # type: ignore[no-untyped-def]  # pragma: n
                     return t
                 if ft <= 0.0:
                     bb, fb = t, ft
-                    if side == -1:
-                        fa *= 0.5
-                    side = -1
                 else:
                     a, fa = t, ft
-                    if side == 1:
-                        fb *= 0.5
-                    side = 1
+                t = t - ft / ((3.0 * c3 * t + 2.0 * c2) * t + c1)
             return bb
         lo = hi
         glo = ghi
