@@ -25,6 +25,7 @@ from app.engine.nonlinear._simulate import (
     FRACTIONS,
     OUTPUTS,
     NonlinearResult,
+    element_forces_at,
     pack_nonlinear,
     simulate_nonlinear,
 )
@@ -45,6 +46,7 @@ __all__ = [
     "active_intervals",
     "activity_gaps",
     "degressive_force",
+    "element_forces_at",
     "hinge_form",
     "pack_nonlinear",
     "simulate_nonlinear",

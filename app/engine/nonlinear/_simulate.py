@@ -41,6 +41,7 @@ __all__ = [
     "FRACTIONS",
     "OUTPUTS",
     "NonlinearResult",
+    "element_forces_at",
     "pack_nonlinear",
     "pack_regimes",
     "simulate_nonlinear",
@@ -308,19 +309,21 @@ def _merge_envelopes(env_f: NDArray[np.float64], env_i: NDArray[np.int64]) -> No
         env_i[0, N_OUT:][lo] = env_i[p, N_OUT:][lo]
 
 
-def _element_forces(
-    params: QuarterCarParams,
+def element_forces_at(
     elements: Elements,
+    c1: ArrayLike,
     ws: NDArray[np.float64],
     v: NDArray[np.float64],
 ) -> dict[str, NDArray[np.float64]]:
     """The element forces (:data:`ELEMENT_FORCES`) ``(B, N)`` [N] from the working space and
-    the relative velocity histories ``(B, N)``: the force laws of :mod:`._elements` evaluated
-    per variant."""
-    B = len(params)
+    the relative velocity histories ``(B, N)`` (rebound positive): the force laws of
+    :mod:`._elements` evaluated per variant; the damper's force ``F_d(v)`` (``c1·v`` with
+    ``c1`` (B,) [N s/m] the linear rate where ``elements.damper`` is None), each stop's force
+    (>= 0) at its penetration beyond its clearance (zero without the stop)."""
+    B = ws.shape[0]
     damper = elements.damper
     if damper is None:
-        fd = params.c1[:, None] * v
+        fd = _per_variant("c1", np.asarray(c1, dtype=np.float64), B)[:, None] * v
     elif damper.kind == "table":
         fd = table_force(damper.points, v)
     else:
@@ -498,9 +501,9 @@ def simulate_nonlinear(
     hists = {n: hist[s] for s, n in enumerate(names)} if histories else None
     if element_forces and hists is not None:
         hists.update(
-            _element_forces(
-                params,
+            element_forces_at(
                 elements,
+                params.c1,
                 hist[hist_slot[OUTPUTS.index("working_space")]],
                 hist[hist_slot[N_OUT]],
             )

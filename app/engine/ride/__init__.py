@@ -79,6 +79,7 @@ from app.engine.ride._nonlinear import (
     RIDE_THETA,
     RideNonlinearSetup,
     ride_activity_gaps,
+    ride_element_force_names,
     ride_element_parameters,
     simulate_ride_nonlinear,
 )
@@ -139,6 +140,7 @@ __all__ = [
     "modal_frequencies",
     "response_psd",
     "ride_activity_gaps",
+    "ride_element_force_names",
     "ride_element_parameters",
     "ride_model_type",
     "ride_response_moments",

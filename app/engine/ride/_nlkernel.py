@@ -52,8 +52,9 @@ from app.engine.simulate import LANES
 #: Substep limit per sample interval.
 MAX_SUBSTEPS: Final[int] = 256
 #: Output kinds (``out_kind``): an acceleration of degree of freedom ``idx``; a corner's tire
-#: force, working space, road holding, contact force.
-K_ACC, K_TIRE, K_WS, K_RH, K_CONTACT = 0, 1, 2, 3, 4
+#: force, working space, road holding, contact force, suspension rate ``v_c = w_c·q'`` (the
+#: damper's velocity, rebound positive).
+K_ACC, K_TIRE, K_WS, K_RH, K_CONTACT, K_RATE = 0, 1, 2, 3, 4, 5
 #: Layout slots (``lay``): offsets of the packed per-variant rows.
 (
     L_MINV,
@@ -497,6 +498,8 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
                             y = S[ix, j]
                         elif kind == K_RH:
                             y = X[wd[ix], j] - U0[ix, j]
+                        elif kind == K_RATE:
+                            y = V[ix, j]
                         else:
                             y = cf[oW + ix, j] + TF[ix, j]
                         Y[q, j] = y

@@ -31,16 +31,19 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from app.engine.nonlinear import (
+    ELEMENT_FORCES,
     ELEMENT_PARAMETERS,
     Elements,
     NonlinearSetup,
     activity_gaps,
+    element_forces_at,
     hinge_form,
 )
 from app.engine.ride._elements import RideModel
 from app.engine.ride._nlkernel import (
     K_ACC,
     K_CONTACT,
+    K_RATE,
     K_RH,
     K_TIRE,
     K_WS,
@@ -77,6 +80,7 @@ __all__ = [
     "RIDE_THETA",
     "RideNonlinearSetup",
     "ride_activity_gaps",
+    "ride_element_force_names",
     "ride_element_parameters",
     "simulate_ride_nonlinear",
 ]
@@ -110,6 +114,14 @@ def ride_element_parameters() -> tuple[str, ...]:
     """Every dotted path an axle's elements may read (``model.front.damper.compression``, ...,
     ``model.rear.rebound_stop.clearance``), front axle first."""
     return tuple(f"model.{a}.{p.split('.', 1)[1]}" for a in AXLES for p in ELEMENT_PARAMETERS)
+
+
+def ride_element_force_names(corners: Sequence[str]) -> tuple[str, ...]:
+    """The element forces' history names of :func:`simulate_ride_nonlinear` with
+    ``element_forces=True``: per corner (in ``corners``' order) the quarter car's
+    :data:`~app.engine.nonlinear.ELEMENT_FORCES` prefixed by it (``front_left_damper_force``,
+    ``front_left_bump_stop_force``, ``front_left_rebound_stop_force``, ...)."""
+    return tuple(f"{c}_{name}" for c in corners for name in ELEMENT_FORCES)
 
 
 def _axle(corner: str) -> str:
@@ -402,6 +414,7 @@ def simulate_ride_nonlinear(
     histories: bool = False,
     threads: int | None = None,
     theta: float = RIDE_THETA,
+    element_forces: bool = False,
 ) -> SimulationResult:
     """Simulate ``B`` ride-model variants with nonlinear corner elements on sampled roads.
 
@@ -430,6 +443,13 @@ def simulate_ride_nonlinear(
         ``Elements.damper`` is None.
     g : gravity [m/s²], scalar or ``(B,)``: the static corner loads a unilateral tire clips at.
     theta : the RK4 substep control (:data:`RIDE_THETA`; smaller is more accurate).
+    element_forces : add to the histories (with or without ``histories``) per corner, at the
+        samples, its suspension velocity ``<corner>_suspension_velocity`` ``v = w_c·q'``
+        [m/s] (rebound positive; an extra output of the kernel, which changes no other
+        result) and its element forces [N] (:func:`ride_element_force_names`), the force laws
+        of :func:`app.engine.nonlinear.element_forces_at` at that velocity and the working
+        space: the damper's ``F_d(v)`` (``c1·v`` where the axle has no damper), each stop's
+        (>= 0, zero without the stop) at its penetration beyond its clearance.
 
     Returns
     -------
@@ -487,8 +507,18 @@ def simulate_ride_nonlinear(
         for c in corners
     ]
     P, lay, kn, nk, deg, wd, sp = _pack(model, per_corner, c1s, static, dt)
-    kind = np.empty(len(names), dtype=np.int64)
-    idx = np.empty(len(names), dtype=np.int64)
+    # the kernel's outputs: the requested ones, then for the element forces each corner's
+    # suspension rate and (if not requested) working space, kept as histories only
+    hidden: list[tuple[int, int]] = []
+    if element_forces:
+        for m, c in enumerate(corners):
+            hidden.append((K_RATE, m))
+            if not (histories and f"{c}_working_space" in names):
+                hidden.append((K_WS, m))
+    kind = np.empty(len(names) + len(hidden), dtype=np.int64)
+    idx = np.empty(len(names) + len(hidden), dtype=np.int64)
+    for q, (k_, m_) in enumerate(hidden):
+        kind[len(names) + q], idx[len(names) + q] = k_, m_
     for q, name in enumerate(names):
         if name in _ACCELERATIONS:
             kind[q], idx[q] = K_ACC, model.dofs.index(_ACCELERATIONS[name])
@@ -498,9 +528,16 @@ def simulate_ride_nonlinear(
         kind[q], idx[q] = _KINDS[name[len(corner) + 1 :]], corners.index(corner)
     n_chunks = (B + LANES - 1) // LANES
     n_parts = max(1, min(n_threads, n_chunks))
-    ny = len(names)
-    hist_slot = np.arange(ny, dtype=np.intp) if histories else np.full(ny, -1, dtype=np.intp)
-    hist = np.empty((ny, B, N)) if histories else np.empty((0, 0, 0))
+    ny = len(names) + len(hidden)
+    hist_slot = np.full(ny, -1, dtype=np.intp)
+    n_hist = 0
+    if histories:
+        hist_slot[: len(names)] = np.arange(len(names))
+        n_hist = len(names)
+    for q in range(len(names), ny):
+        hist_slot[q] = n_hist
+        n_hist += 1
+    hist = np.empty((n_hist, B, N)) if n_hist else np.empty((0, 0, 0))
     red_f = np.empty((B, 3 * ny))
     red_i = np.empty((B, 2 * ny), dtype=np.int64)
     counts = np.empty((B, 3 * nc), dtype=np.int64)
@@ -514,13 +551,27 @@ def simulate_ride_nonlinear(
     try:
         ride_nonlinear_kernel(
             P, lay, kn, nk, deg, wd, sp, dims, kind, idx, index, scale, table, dt, float(theta),
-            n_parts, bool(envelope), bool(histories), hist_slot, red_f, red_i, counts, env_f,
+            n_parts, bool(envelope), n_hist > 0, hist_slot, red_f, red_i, counts, env_f,
             env_i, hist,
         )  # fmt: skip
     finally:
         if n_threads != previous:
             numba.set_num_threads(previous)
     o = {name: i for i, name in enumerate(names)}
+    hists: dict[str, FloatArray] | None = (
+        {n: hist[i] for n, i in o.items()} if histories else ({} if element_forces else None)
+    )
+    if element_forces and hists is not None:
+        # each corner's history rows (a hidden working space after a requested one)
+        slot = {(int(kind[q]), int(idx[q])): int(hist_slot[q]) for q in range(ny)}
+        for m, c in enumerate(corners):
+            rate = c1s[m]
+            forces = element_forces_at(
+                per_corner[m], np.zeros(B) if rate is None else rate,
+                hist[slot[K_WS, m]], hist[slot[K_RATE, m]],
+            )  # fmt: skip
+            hists |= {f"{c}_{name}": forces[name] for name in ELEMENT_FORCES}
+            hists[f"{c}_suspension_velocity"] = hist[slot[K_RATE, m]]
     ef, ei = env_f[0], env_i[0].astype(np.intp)
     fractions = {
         f"{c}_{state}": counts[:, s * nc + m] / N
@@ -537,7 +588,7 @@ def simulate_ride_nonlinear(
         rms={n: np.sqrt(red_f[:, 2 * ny + i] / N) for n, i in o.items()},
         argmax_time={n: red_i[:, i].astype(np.intp) for n, i in o.items()},
         argmin_time={n: red_i[:, ny + i].astype(np.intp) for n, i in o.items()},
-        histories={n: hist[i] for n, i in o.items()} if histories else None,
+        histories=hists,
         envelope_max={n: ef[i].copy() for n, i in o.items()} if envelope else None,
         envelope_min={n: ef[ny + i].copy() for n, i in o.items()} if envelope else None,
         envelope_argmax={n: ei[i].copy() for n, i in o.items()} if envelope else None,

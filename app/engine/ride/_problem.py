@@ -29,6 +29,7 @@ from app.engine.ride._nonlinear import (
     AXLES,
     RideNonlinearSetup,
     ride_activity_gaps,
+    ride_element_force_names,
     simulate_ride_nonlinear,
 )
 from app.engine.ride._roads import RideIso8608Road, RideProfileRoad, TrackSynthesis
@@ -316,6 +317,7 @@ class RideProblem:
         histories: bool = False,
         weighted_rms: bool = False,
         threads: int | None = None,
+        element_forces: bool = False,
     ) -> SimulationResult:
         """Simulate a batch: reductions of every output, as :func:`app.engine.simulate.simulate`.
 
@@ -330,6 +332,13 @@ class RideProblem:
         results do not depend on it (bitwise). A batch whose distinct road rows would exceed 32 MB
         (an uncertain speed or wheelbase) runs in chunks merged by
         :func:`~app.engine.simulate.merge_results` (bitwise the same).
+
+        ``element_forces=True`` adds to the histories every corner's damper, bump-stop and
+        rebound-stop force ``(B, N)`` [N] (:attr:`element_force_names`; the force laws at the
+        kernel's working space and suspension rate, see
+        :func:`~app.engine.ride._nonlinear.simulate_ride_nonlinear`), by the nonlinear
+        simulator also without a nonlinear setup (the linear car: its ``model.<axle>.c1``
+        dampers, no stops; its steps the exact linear ones).
         """
         values = self.values(batch)
         size = next(iter(values.values())).shape[0]
@@ -344,11 +353,21 @@ class RideProblem:
                     histories,
                     weighted_rms,
                     n_threads,
+                    element_forces,
                 )
                 for i in range(0, size, chunk)
             ]
             return merge_results(parts)
-        return self._simulate_values(values, envelope, histories, weighted_rms, n_threads)
+        return self._simulate_values(
+            values, envelope, histories, weighted_rms, n_threads, element_forces
+        )
+
+    @property
+    def element_force_names(self) -> tuple[str, ...]:
+        """The histories ``simulate(..., element_forces=True)`` adds: per corner
+        ``<corner>_damper_force``, ``<corner>_bump_stop_force``, ``<corner>_rebound_stop_force``
+        [N] (:func:`~app.engine.ride._nonlinear.ride_element_force_names`)."""
+        return ride_element_force_names(self.corners)
 
     def _simulate_values(
         self,
@@ -357,10 +376,11 @@ class RideProblem:
         histories: bool,
         weighted_rms: bool,
         threads: int,
+        element_forces: bool = False,
     ) -> SimulationResult:
         rows, index, scale = self.road_rows(values)
-        if self.nonlinear is not None:
-            setup = self.nonlinear
+        setup = self.nonlinear or (RideNonlinearSetup() if element_forces else None)
+        if setup is not None:
             if weighted_rms and setup.names:
                 raise ValueError(
                     "the weighted RMS accelerations are not available with nonlinear elements"
@@ -379,15 +399,17 @@ class RideProblem:
                 envelope=envelope and not weighted_rms,
                 histories=histories and not weighted_rms,
                 threads=threads,
+                element_forces=element_forces,
             )
             if not weighted_rms:
                 return replace(res, output_units=self.model.output_units)
-            # a linear car asked for its lift-off shares and its weighted RMS: the shares from
-            # the nonlinear simulator (exact linear steps throughout), the rest from the linear
-            # kernel's fused pass
+            # a linear car asked for its lift-off shares and its weighted RMS: the shares (and
+            # the element forces) from the nonlinear simulator (exact linear steps throughout),
+            # the rest from the linear kernel's fused pass
             shares = res.fractions
+            forces = res.histories if element_forces else None
         else:
-            shares = None
+            shares, forces = None, None
         res = simulate_ride(
             self.model.build(values),
             self.outputs,
@@ -396,9 +418,11 @@ class RideProblem:
             road_index=index,
             road_scale=scale,
             envelope=envelope,
-            histories=histories,
+            histories=histories or element_forces,
             weighted=self._weighted if weighted_rms else (),
             threads=threads,
             structure=(self._spec, self._wspec),
         )
+        if forces is not None and res.histories is not None:
+            res = replace(res, histories={**res.histories, **forces})
         return replace(res, output_units=self.model.output_units, fractions=shares)
