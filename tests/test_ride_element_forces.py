@@ -10,17 +10,29 @@ references.
   its clearance, extrapolated with its last slope) at the kernel's working space and velocity
   histories (to rounding), and the laws at the reference's states within 1e-6 of each force's
   range; asking for them changes no other result (bitwise).
+* The CLI writes them for a full car with elements (per corner, in the JSON and the CSV) and
+  for a linear half car (``c1·v``, no stops), as for the quarter car; a bad request is still
+  one line and exit code 2.
 """
 
 from __future__ import annotations
 
+import copy
+import csv
+import json
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
+from app.analysis.problem import build_problem
+from app.cli.main import main
+from app.contract.presets import load_preset
+from app.contract.spec import parse_spec
 from app.engine.ride import full_car, ride_element_force_names, simulate_ride_nonlinear
 from tests.test_ride_nonlinear import (
     DT,
@@ -164,3 +176,110 @@ def test_velocity_and_forces_match_solve_ivp_and_the_force_laws() -> None:
         )
     # the rough road hits both stops and drives the dampers
     assert all(engaged.values()), engaged
+
+
+def _full_car_spec() -> dict[str, Any]:
+    """The full-car-nonlinear preset on a 1 s road, every working space an output, explicit
+    stop tables with small clearances (both stops engage)."""
+    data = copy.deepcopy(load_preset("full-car-nonlinear"))
+    data["road"]["duration"] = 1.0
+    data["road"]["G0"] = 4096e-6
+    for axle in ("front", "rear"):
+        data["model"][axle]["bump_stop"] = {"clearance": 0.012, "table": BUMP}
+        data["model"][axle]["rebound_stop"] = {"clearance": 0.010, "table": REBOUND}
+    corners = ("front_left", "front_right", "rear_left", "rear_right")
+    data["outputs"] = ["acceleration", *(f"{c}_working_space" for c in corners)]
+    return data
+
+
+BUMP = [[0.0, 0.0], [0.01, 2000.0], [0.02, 9000.0]]
+REBOUND = [[0.0, 0.0], [0.005, 500.0], [0.015, 4000.0]]
+#: The preset's per-corner dampers: compression and rebound [N s/m].
+DAMPERS = {"front": (774.0, 2064.0), "rear": (972.0, 2592.0)}
+
+
+def test_cli_writes_every_corners_element_forces(tmp_path: Path) -> None:
+    data = _full_car_spec()
+    spec_path = tmp_path / "full.json"
+    spec_path.write_text(json.dumps(data))
+    out = tmp_path / "o"
+    assert main(["simulate", str(spec_path), "--element-forces", "--out", str(out)]) == 0
+    doc = json.loads((out / "simulation.json").read_text())
+    corners = ("front_left", "front_right", "rear_left", "rear_right")
+    names = [f"{c}_{f}" for c in corners for f in FORCES]
+    assert list(doc["element_forces"]) == names
+    with (out / "simulation.csv").open() as fh:
+        rows = [r for r in csv.reader(line for line in fh if not line.startswith("#"))]
+    assert rows[0][-len(names) :] == [f"{n}_N" for n in names]
+    assert len(rows) == 1 + len(doc["time"])
+    # the velocity of the engine's history (checked against solve_ivp above)
+    problem = build_problem(parse_spec(data))
+    hist = problem.simulate({}, histories=True, element_forces=True).histories
+    assert hist is not None
+    engaged = dict.fromkeys(FORCES, False)
+    for c in corners:
+        axle = c.split("_")[0]
+        ws = np.array(doc["outputs"][f"{c}_working_space"])
+        v = hist[f"{c}_suspension_velocity"][0]
+        forces = {f: np.array(doc["element_forces"][f"{c}_{f}"]) for f in FORCES}
+        np.testing.assert_allclose(
+            forces["damper_force"], bilinear(v, *DAMPERS[axle]), rtol=1e-13, atol=0.0
+        )
+        np.testing.assert_allclose(
+            forces["bump_stop_force"], table_stop(-ws - 0.012, BUMP), rtol=1e-12, atol=1e-9
+        )
+        np.testing.assert_allclose(
+            forces["rebound_stop_force"], table_stop(ws - 0.010, REBOUND), rtol=1e-12, atol=1e-9
+        )
+        # the CSV's columns are the JSON's
+        col = rows[0].index(f"{c}_bump_stop_force_N")
+        np.testing.assert_allclose([float(r[col]) for r in rows[1:]], forces["bump_stop_force"])
+        for f in FORCES:
+            engaged[f] = engaged[f] or bool(np.any(forces[f] != 0.0))
+    assert all(engaged.values()), engaged
+
+
+def test_cli_writes_a_linear_half_cars_damper_forces_and_no_stops(tmp_path: Path) -> None:
+    """As for the quarter car, a car without elements is accepted: its ``c1`` dampers, no
+    stops; its outputs those of the linear simulation."""
+    data = copy.deepcopy(load_preset("half-car"))
+    data["road"]["duration"] = 1.0
+    data["outputs"] = ["acceleration", "front_working_space", "rear_working_space"]
+    spec_path = tmp_path / "half.json"
+    spec_path.write_text(json.dumps(data))
+    assert main(["simulate", str(spec_path), "--element-forces", "--out", str(tmp_path / "f")]) == 0
+    assert main(["simulate", str(spec_path), "--out", str(tmp_path / "l")]) == 0
+    doc = json.loads((tmp_path / "f" / "simulation.json").read_text())
+    lin = json.loads((tmp_path / "l" / "simulation.json").read_text())
+    assert list(doc["element_forces"]) == [f"{c}_{f}" for c in ("front", "rear") for f in FORCES]
+    spec = parse_spec(data)
+    hist = build_problem(spec).simulate({}, histories=True, element_forces=True).histories
+    assert hist is not None
+    for c in ("front", "rear"):
+        c1 = doc["parameters"][f"model.{c}.c1"]
+        v = hist[f"{c}_suspension_velocity"][0]
+        np.testing.assert_allclose(
+            doc["element_forces"][f"{c}_damper_force"], c1 * v, rtol=1e-13, atol=0.0
+        )
+        assert not np.any(doc["element_forces"][f"{c}_bump_stop_force"])
+        assert not np.any(doc["element_forces"][f"{c}_rebound_stop_force"])
+    for o in data["outputs"]:
+        y, ref = np.array(doc["outputs"][o]), np.array(lin["outputs"][o])
+        assert np.max(np.abs(y - ref)) <= 1e-9 * np.ptp(ref), o
+
+
+def test_a_bad_request_with_element_forces_is_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec_path = tmp_path / "full.json"
+    spec_path.write_text(json.dumps(_full_car_spec()))
+    out = tmp_path / "o"
+    with pytest.raises(SystemExit) as info:
+        main(
+            ["simulate", str(spec_path), "--element-forces", "--out", str(out),
+             "--set", "model.front.damper.rebound=-5"]
+        )  # fmt: skip
+    assert info.value.code == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "model.front.damper" in lines[0], lines
+    assert not out.exists()

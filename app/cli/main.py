@@ -85,10 +85,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     problem = build_problem(spec)
     values = problem.base
     forces = bool(getattr(args, "element_forces", False))
-    if forces and spec.model.type != "quarter_car":
-        raise UsageError("--element-forces: the element forces are the quarter car's")
+    force_names: tuple[str, ...] = ()
     if forces:
-        assert isinstance(problem, QuarterCarProblem)
+        # the element forces' histories: the quarter car's, or per corner of a ride model
+        force_names = (
+            ELEMENT_FORCES
+            if isinstance(problem, QuarterCarProblem)
+            else problem.element_force_names
+        )
         result = problem.simulate({}, histories=True, element_forces=True)
     else:
         result = problem.simulate({}, histories=True)
@@ -125,7 +129,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     }
     if forces:
         doc["element_forces"] = {
-            name: no_negative_zero(np.asarray(result.histories[name][0])) for name in ELEMENT_FORCES
+            name: no_negative_zero(np.asarray(result.histories[name][0])) for name in force_names
         }
     if result.fractions is not None:
         # the nonlinear quarter car: the shares of the duration airborne and on each stop
@@ -365,7 +369,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--element-forces",
         action="store_true",
-        help="also write the damper's and the stops' forces [N] as histories (quarter car)",
+        help="also write the damper's and the stops' forces [N] as histories (half and full "
+        "car: per corner, <corner>_damper_force, ...)",
     )
     p.set_defaults(func=cmd_simulate)
 
