@@ -92,10 +92,17 @@ def test_picking_a_model_shows_its_cards_and_schematic(session: Session) -> None
     _wait_valid(page)
     half = _catalog_model(session, "half_car")
     seat = page.locator("#model-seat").is_checked()
+    # the axles' nonlinear elements have cards only once the Elements panel adds them
+    axle_elements = tuple(
+        f"model.{axle}.{e}." for axle in ("front", "rear") for e in ("damper", "bump_stop",
+                                                                     "rebound_stop")
+    )  # fmt: skip
     wanted = {
         p["path"]
         for p in half["parameters"]
-        if p["section"] == "model" and (seat or not p["path"].startswith("model.seat."))
+        if p["section"] == "model"
+        and (seat or not p["path"].startswith("model.seat."))
+        and not p["path"].startswith(axle_elements)
     }
     assert _cards(page) == wanted
     for group in ("body", "front", "rear"):
