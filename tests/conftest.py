@@ -21,10 +21,17 @@ Redis is shared with whatever else runs there, so a test on it would wait behind
 ``small_analysis``: ``run_analysis`` of ``tests.factories.small_job_spec()`` on one process, the
 reference result that several unit tests of the jobs layer compare a service's result with; it is
 computed once per session instead of once per test.
+
+``ride_kernel_compiled``: the nonlinear ride kernel compiled (or loaded from numba's cache)
+once per run of the suite: its compile takes some 200 s of CPU, and without it two xdist
+workers reaching ride tests at once would each compile it. A worker takes an exclusive lock on a
+file in the run's temporary root (shared by the workers) around a first tiny call, so a second
+worker waits for the first's compile and then loads it from the cache numba wrote.
 """
 
 from __future__ import annotations
 
+import fcntl
 import uuid
 from collections.abc import Iterator
 from typing import Any
@@ -85,3 +92,39 @@ def small_analysis() -> dict[str, Any]:
         mode="json"
     )
     return doc
+
+
+@pytest.fixture(scope="session")
+def ride_kernel_compiled(tmp_path_factory: pytest.TempPathFactory) -> None:
+    """The nonlinear ride kernel ready in this process (module docstring)."""
+    import numpy as np
+
+    from app.engine.nonlinear import Damper, Elements, Stop
+    from app.engine.ride import half_car, simulate_ride_nonlinear
+    from tests.test_ride_models import HALF
+
+    model = half_car()
+    values = {k: np.full(1, v) for k, v in HALF.items()}
+    values["model.front.c1"] = np.zeros(1)
+    values["model.rear.c1"] = np.zeros(1)
+    elements = Elements(
+        tire="unilateral",
+        damper=Damper.bilinear(1000.0, 3000.0),
+        bump_stop=Stop(np.array([0.03])),
+        rebound_stop=Stop(np.array([0.02])),
+    )
+    lock = tmp_path_factory.getbasetemp().parent / "fuzzyride-ride-kernel.lock"
+    with lock.open("w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            simulate_ride_nonlinear(
+                model.build(values),
+                {"front": elements, "rear": elements},
+                model.output_names[:1],
+                np.zeros((2, 3)),
+                1e-3,
+                road_index=np.array([[0, 1]]),
+                threads=1,
+            )
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)

@@ -17,6 +17,8 @@ import pytest
 from app.cli import main
 from app.contract.presets import PRESETS, load_preset
 
+AXLES = ("front", "rear")
+ELEMENTS = {"tire", "damper", "bump_stop", "rebound_stop"}
 MODES = [
     list(c)
     for n in (1, 2, 3)
@@ -49,8 +51,15 @@ def run_cli(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, s
 @pytest.mark.parametrize("modes", MODES, ids=["+".join(m) for m in MODES])
 @pytest.mark.parametrize("preset", list(PRESETS))
 def test_every_command_ends_cleanly(
-    preset: str, modes: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    preset: str,
+    modes: list[str],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    request: pytest.FixtureRequest,
 ) -> None:
+    model = load_preset(preset)["model"]
+    if any(isinstance(model.get(a), dict) and set(model[a]) & ELEMENTS for a in AXLES):
+        request.getfixturevalue("ride_kernel_compiled")  # compiled once per run (conftest)
     spec = tmp_path / "spec.json"
     spec.write_text(json.dumps(tiny(preset, modes)))
     commands = [

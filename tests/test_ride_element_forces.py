@@ -46,6 +46,9 @@ from tests.test_ride_nonlinear import (
     rough_road,
 )
 
+# the ride kernel compiled once per run of the suite (tests/conftest.py)
+pytestmark = pytest.mark.usefixtures("ride_kernel_compiled")
+
 FloatArray = NDArray[np.float64]
 FORCES = ("damper_force", "bump_stop_force", "rebound_stop_force")
 

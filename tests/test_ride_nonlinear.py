@@ -41,6 +41,9 @@ from app.engine.ride import (
 )
 from tests.test_ride_models import FULL, HALF
 
+# the ride kernel compiled once per run of the suite (tests/conftest.py)
+pytestmark = pytest.mark.usefixtures("ride_kernel_compiled")
+
 FloatArray = NDArray[np.float64]
 DT = 1e-3
 N = 1201

@@ -23,6 +23,9 @@ from app.engine.ride import RIDE_FRACTIONS
 from app.rendering.figures.registry import build_figure, figure_names
 from app.rendering.report import render_report
 
+# the ride kernel compiled once per run of the suite (tests/conftest.py)
+pytestmark = pytest.mark.usefixtures("ride_kernel_compiled")
+
 KINDS = ("half_car", "full_car")
 CORNERS = {
     "half_car": ("front", "rear"),
