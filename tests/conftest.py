@@ -23,15 +23,13 @@ reference result that several unit tests of the jobs layer compare a service's r
 computed once per session instead of once per test.
 
 ``ride_kernel_compiled``: the nonlinear ride kernel compiled (or loaded from numba's cache)
-once per run of the suite: its compile takes some 200 s of CPU, and without it two xdist
-workers reaching ride tests at once would each compile it. A worker takes an exclusive lock on a
-file in the run's temporary root (shared by the workers) around a first tiny call, so a second
-worker waits for the first's compile and then loads it from the cache numba wrote.
+once per checkout (tests/warm_ride_kernel.py): its compile takes some 200 s of one core, and two
+xdist workers reaching ride tests at once would each compile it; under its lock the second
+waits and loads what the first compiled.
 """
 
 from __future__ import annotations
 
-import fcntl
 import uuid
 from collections.abc import Iterator
 from typing import Any
@@ -95,36 +93,8 @@ def small_analysis() -> dict[str, Any]:
 
 
 @pytest.fixture(scope="session")
-def ride_kernel_compiled(tmp_path_factory: pytest.TempPathFactory) -> None:
+def ride_kernel_compiled() -> None:
     """The nonlinear ride kernel ready in this process (module docstring)."""
-    import numpy as np
+    from tests.warm_ride_kernel import ride_kernel_ready
 
-    from app.engine.nonlinear import Damper, Elements, Stop
-    from app.engine.ride import half_car, simulate_ride_nonlinear
-    from tests.test_ride_models import HALF
-
-    model = half_car()
-    values = {k: np.full(1, v) for k, v in HALF.items()}
-    values["model.front.c1"] = np.zeros(1)
-    values["model.rear.c1"] = np.zeros(1)
-    elements = Elements(
-        tire="unilateral",
-        damper=Damper.bilinear(1000.0, 3000.0),
-        bump_stop=Stop(np.array([0.03])),
-        rebound_stop=Stop(np.array([0.02])),
-    )
-    lock = tmp_path_factory.getbasetemp().parent / "fuzzyride-ride-kernel.lock"
-    with lock.open("w") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
-        try:
-            simulate_ride_nonlinear(
-                model.build(values),
-                {"front": elements, "rear": elements},
-                model.output_names[:1],
-                np.zeros((2, 3)),
-                1e-3,
-                road_index=np.array([[0, 1]]),
-                threads=1,
-            )
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+    ride_kernel_ready()

@@ -48,18 +48,18 @@ def run_cli(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, s
     return code, capsys.readouterr().err
 
 
-@pytest.mark.parametrize("modes", MODES, ids=["+".join(m) for m in MODES])
-@pytest.mark.parametrize("preset", list(PRESETS))
-def test_every_command_ends_cleanly(
-    preset: str,
-    modes: list[str],
-    tmp_path: Path,
-    capsys: pytest.CaptureFixture[str],
-    request: pytest.FixtureRequest,
-) -> None:
+def has_ride_elements(preset: str) -> bool:
+    """Whether the preset's half or full car has nonlinear elements on an axle: its cases run
+    in tests/test_ride_nonlinear.py, beside the other tests of the ride kernel (compiled once
+    per run of the suite, tests/conftest.py)."""
     model = load_preset(preset)["model"]
-    if any(isinstance(model.get(a), dict) and set(model[a]) & ELEMENTS for a in AXLES):
-        request.getfixturevalue("ride_kernel_compiled")  # compiled once per run (conftest)
+    return any(isinstance(model.get(a), dict) and set(model[a]) & ELEMENTS for a in AXLES)
+
+
+def check_every_command(
+    preset: str, modes: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Every command on the tiny preset ends cleanly (module docstring)."""
     spec = tmp_path / "spec.json"
     spec.write_text(json.dumps(tiny(preset, modes)))
     commands = [
@@ -80,3 +80,11 @@ def test_every_command_ends_cleanly(
             assert set(result["modes"]) >= set(modes)
         if argv[0] == "design" and "design" not in tiny(preset, modes):
             assert code == 2  # no design section: said in one line
+
+
+@pytest.mark.parametrize("modes", MODES, ids=["+".join(m) for m in MODES])
+@pytest.mark.parametrize("preset", [p for p in PRESETS if not has_ride_elements(p)])
+def test_every_command_ends_cleanly(
+    preset: str, modes: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    check_every_command(preset, modes, tmp_path, capsys)

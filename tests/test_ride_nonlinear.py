@@ -17,6 +17,7 @@ from __future__ import annotations
 import copy
 import itertools
 from collections.abc import Callable, Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -27,7 +28,7 @@ from scipy.integrate import solve_ivp
 from app.analysis import run_analysis
 from app.analysis.problem import build_problem
 from app.contract import catalog
-from app.contract.presets import load_preset
+from app.contract.presets import PRESETS, load_preset
 from app.contract.spec import parse_spec
 from app.engine.nonlinear import ADAMS_STOP_TABLE, Damper, Elements, NonlinearSetup, Stop
 from app.engine.ride import (
@@ -39,6 +40,7 @@ from app.engine.ride import (
     simulate_ride,
     simulate_ride_nonlinear,
 )
+from tests.test_every_command import MODES, check_every_command, has_ride_elements
 from tests.test_ride_models import FULL, HALF
 
 # the ride kernel compiled once per run of the suite (tests/conftest.py)
@@ -713,3 +715,19 @@ def test_weighted_statistics_with_ride_elements_are_refused_naming_them() -> Non
         data["outputs"] = ["acceleration", "seat_acceleration", "front_contact_force"]
         with pytest.raises(ValueError, match=rf"{name}.*nonlinear elements model\.front\.tire"):
             parse_spec(data)
+
+
+RIDE_ELEMENT_PRESETS = [p for p in PRESETS if has_ride_elements(p)]
+
+
+def test_the_ride_element_presets_are_the_whole_car_ones() -> None:
+    """The presets whose every-command cases run here (not in tests/test_every_command.py)."""
+    assert RIDE_ELEMENT_PRESETS == ["full-car-nonlinear"]
+
+
+@pytest.mark.parametrize("modes", MODES, ids=["+".join(m) for m in MODES])
+@pytest.mark.parametrize("preset", RIDE_ELEMENT_PRESETS)
+def test_every_command_ends_cleanly_on_a_ride_element_preset(
+    preset: str, modes: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    check_every_command(preset, modes, tmp_path, capsys)
