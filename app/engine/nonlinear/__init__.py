@@ -16,6 +16,8 @@ from app.engine.nonlinear._elements import (
     Stop,
     degressive_force,
     hinge_form,
+    per_variant,
+    stop_knot_rows,
     table_force,
 )
 from app.engine.nonlinear._setup import ELEMENT_PARAMETERS, NonlinearSetup
@@ -49,6 +51,8 @@ __all__ = [
     "element_forces_at",
     "hinge_form",
     "pack_nonlinear",
+    "per_variant",
     "simulate_nonlinear",
+    "stop_knot_rows",
     "table_force",
 ]

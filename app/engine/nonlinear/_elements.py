@@ -33,6 +33,8 @@ __all__ = [
     "Stop",
     "degressive_force",
     "hinge_form",
+    "per_variant",
+    "stop_knot_rows",
     "table_force",
 ]
 
@@ -274,3 +276,31 @@ class Elements:
     def __post_init__(self) -> None:
         if self.tire not in ("linear", "unilateral"):
             raise ValueError(f"tire must be 'linear' or 'unilateral', got {self.tire!r}")
+
+
+def per_variant(name: str, value: ArrayLike, B: int) -> NDArray[np.float64]:
+    """``value`` as ``(B,)`` float64: a scalar (or one value) repeated, else its own ``(B,)``;
+    any other shape a ValueError naming ``name``."""
+    arr = np.atleast_1d(np.asarray(value, dtype=np.float64))
+    if arr.shape == (1,):
+        return np.full(B, arr[0])
+    if arr.shape != (B,):
+        raise ValueError(f"{name} must be a scalar or have shape ({B},), got {arr.shape}")
+    return arr
+
+
+def stop_knot_rows(
+    elements: Elements, B: int
+) -> list[tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]]:
+    """The bump stop's and the rebound stop's knots for the kernels, in this order: per stop the
+    knots ``clearance + e_i`` [m] of its hinge form and the slope changes ``ds_i`` [N/m] there,
+    each ``(B,)`` (the clearance per variant); empty lists for a stop that is absent."""
+    rows: list[tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]] = []
+    for stop in (elements.bump_stop, elements.rebound_stop):
+        if stop is None:
+            rows.append(([], []))
+            continue
+        clearance = per_variant("stop clearance", stop.clearance, B)
+        e, ds = stop.knots()
+        rows.append(([clearance + v for v in e], [np.full(B, v) for v in ds]))
+    return rows

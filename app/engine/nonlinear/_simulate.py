@@ -9,7 +9,14 @@ from typing import Final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from app.engine.nonlinear._elements import Damper, Elements, hinge_form, table_force
+from app.engine.nonlinear._elements import (
+    Damper,
+    Elements,
+    hinge_form,
+    per_variant,
+    stop_knot_rows,
+    table_force,
+)
 from app.engine.nonlinear._kernel import (
     C_CC,
     C_CR,
@@ -78,22 +85,13 @@ NonlinearResult = SimulationResult
 that state."""
 
 
-def _per_variant(name: str, value: NDArray[np.float64], B: int) -> NDArray[np.float64]:
-    arr = np.atleast_1d(np.asarray(value, dtype=np.float64))
-    if arr.shape == (1,):
-        return np.full(B, arr[0])
-    if arr.shape != (B,):
-        raise ValueError(f"{name} must be a scalar or have shape ({B},), got {arr.shape}")
-    return arr
-
-
 def pack_nonlinear(
     params: QuarterCarParams, g: ArrayLike, elements: Elements, dt: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64], bool]:
     """Per-variant coefficients ``coef`` (B, N_COEF), knots ``kn`` (B, 6, K), knot counts and
     whether the damper is degressive (module docstring of :mod:`._kernel`)."""
     B = len(params)
-    grav = _per_variant("g", np.asarray(g, dtype=np.float64), B)
+    grav = per_variant("g", np.asarray(g, dtype=np.float64), B)
     if not np.all(np.isfinite(grav)) or np.any(grav <= 0.0):
         raise ValueError("g must be positive and finite")
     damper = elements.damper
@@ -104,7 +102,7 @@ def pack_nonlinear(
         c_lin = params.c1
         lin = np.ones(B)
     else:
-        c_lin = _per_variant("damper compression", damper.compression, B)
+        c_lin = per_variant("damper compression", damper.compression, B)
         lin = np.full(B, 1.0 if damper.is_linear else 0.0)
     base = QuarterCarParams(params.m1, params.m2, params.k1, c_lin, params.k2)
     foh = pack_coefficients(base, dt)
@@ -133,29 +131,22 @@ def pack_nonlinear(
         d_ds = [np.full(B, v) for v in ds]
         c_max = damper.max_slope
     elif degressive:
-        coef[:, C_CC] = _per_variant("damper compression", damper.compression, B)
-        coef[:, C_CR] = _per_variant("damper rebound", damper.rebound, B)
-        coef[:, C_DC] = _per_variant("damper compression_degressivity", damper.d_compression, B)
-        coef[:, C_DR] = _per_variant("damper rebound_degressivity", damper.d_rebound, B)
+        coef[:, C_CC] = per_variant("damper compression", damper.compression, B)
+        coef[:, C_CR] = per_variant("damper rebound", damper.rebound, B)
+        coef[:, C_DC] = per_variant("damper compression_degressivity", damper.d_compression, B)
+        coef[:, C_DR] = per_variant("damper rebound_degressivity", damper.d_rebound, B)
         c_max = np.maximum(coef[:, C_CC], coef[:, C_CR])
     else:
-        cc = _per_variant("damper compression", damper.compression, B)
-        cr = _per_variant("damper rebound", damper.rebound, B)
+        cc = per_variant("damper compression", damper.compression, B)
+        cr = per_variant("damper rebound", damper.rebound, B)
         coef[:, C_DS0] = cc
         if damper.kind == "bilinear" and not damper.is_linear:
             d_e = [np.zeros(B)]
             d_ds = [cr - cc]
         c_max = np.maximum(cc, cr)
     inv = 1.0 / params.m1 + 1.0 / params.m2
-    coef[:, C_LAM] = np.sqrt((params.k1 + params.k2) * inv) + _per_variant("c", c_max, B) * inv
-    rows: list[tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]] = [(d_e, d_ds)]
-    for stop in (elements.bump_stop, elements.rebound_stop):
-        if stop is None:
-            rows.append(([], []))
-            continue
-        clearance = _per_variant("stop clearance", stop.clearance, B)
-        e, ds = stop.knots()
-        rows.append(([clearance + v for v in e], [np.full(B, v) for v in ds]))
+    coef[:, C_LAM] = np.sqrt((params.k1 + params.k2) * inv) + per_variant("c", c_max, B) * inv
+    rows = [(d_e, d_ds), *stop_knot_rows(elements, B)]
     K = max(1, *(len(r[0]) for r in rows))
     kn = np.zeros((B, 6, K))
     kn[:, 0::2, :] = 1.0e30
@@ -199,7 +190,7 @@ def pack_regimes(params: QuarterCarParams, g: ArrayLike, elements: Elements) -> 
     velocity ``dk`` (B, nD - 1) with ``dC``, ``dF`` (B, nD). Not for a degressive damper with a
     nonzero degressivity (ValueError)."""
     B = len(params)
-    grav = _per_variant("g", np.asarray(g, dtype=np.float64), B)
+    grav = per_variant("g", np.asarray(g, dtype=np.float64), B)
     if not np.all(np.isfinite(grav)) or np.any(grav <= 0.0):
         raise ValueError("g must be positive and finite")
     var = np.empty((B, 7))
@@ -218,7 +209,7 @@ def pack_regimes(params: QuarterCarParams, g: ArrayLike, elements: Elements) -> 
     for stop, sign, col in ((elements.bump_stop, -1.0, 5), (elements.rebound_stop, 1.0, 6)):
         if stop is None:
             continue
-        clearance = _per_variant("stop clearance", stop.clearance, B)
+        clearance = per_variant("stop clearance", stop.clearance, B)
         var[:, col] = sign * clearance
         e, ds = stop.knots()
         keep = _kinks(e, ds)
@@ -250,7 +241,7 @@ def pack_regimes(params: QuarterCarParams, g: ArrayLike, elements: Elements) -> 
         c = (
             params.c1
             if damper is None
-            else _per_variant("damper compression", damper.compression, B)
+            else per_variant("damper compression", damper.compression, B)
         )
         dk = np.zeros((B, 0))
         dC = np.asarray(c, dtype=np.float64).reshape(B, 1).copy()
@@ -268,8 +259,8 @@ def pack_regimes(params: QuarterCarParams, g: ArrayLike, elements: Elements) -> 
         dk = np.zeros((B, 1))
         dC = np.stack(
             [
-                _per_variant("damper compression", damper.compression, B),
-                _per_variant("damper rebound", damper.rebound, B),
+                per_variant("damper compression", damper.compression, B),
+                per_variant("damper rebound", damper.rebound, B),
             ],
             axis=1,
         )
@@ -323,12 +314,12 @@ def element_forces_at(
     B = ws.shape[0]
     damper = elements.damper
     if damper is None:
-        fd = _per_variant("c1", np.asarray(c1, dtype=np.float64), B)[:, None] * v
+        fd = per_variant("c1", np.asarray(c1, dtype=np.float64), B)[:, None] * v
     elif damper.kind == "table":
         fd = table_force(damper.points, v)
     else:
         cc, cr, dc, dr = (
-            _per_variant(n, a, B)[:, None]
+            per_variant(n, a, B)[:, None]
             for n, a in (
                 ("damper compression", damper.compression),
                 ("damper rebound", damper.rebound),
@@ -345,7 +336,7 @@ def element_forces_at(
         if stop is None:
             out[name] = np.zeros_like(ws)
         else:
-            gap = _per_variant("stop clearance", stop.clearance, B)[:, None]
+            gap = per_variant("stop clearance", stop.clearance, B)[:, None]
             out[name] = stop.force(pen - gap)
     return out
 

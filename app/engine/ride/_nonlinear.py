@@ -38,6 +38,8 @@ from app.engine.nonlinear import (
     activity_gaps,
     element_forces_at,
     hinge_form,
+    per_variant,
+    stop_knot_rows,
 )
 from app.engine.ride._elements import RideModel
 from app.engine.ride._nlkernel import (
@@ -148,7 +150,7 @@ def ride_activity_gaps(
     ``histories`` holds ``<corner>_working_space`` and ``<corner>_road_holding`` ``(B, N)``
     [m] of every corner (:func:`simulate_ride_nonlinear` with ``histories=True``)."""
     B = len(model)
-    grav = _per_variant("g", g, B)
+    grav = per_variant("g", g, B)
     out: dict[str, FloatArray] = {}
     for c in model.inputs:
         gaps = activity_gaps(
@@ -212,15 +214,6 @@ class RideNonlinearSetup:
         return out
 
 
-def _per_variant(name: str, value: ArrayLike, B: int) -> FloatArray:
-    arr = np.atleast_1d(np.asarray(value, dtype=np.float64))
-    if arr.shape == (1,):
-        return np.full(B, arr[0])
-    if arr.shape != (B,):
-        raise ValueError(f"{name} must be a scalar or have shape ({B},), got {arr.shape}")
-    return arr
-
-
 @dataclass
 class _Corner:
     """One corner's packed damper, stop and tire data."""
@@ -251,7 +244,7 @@ def _corner(elements: Elements, c1: FloatArray | None, B: int) -> _Corner:
     if damper is None:
         if c1 is None:
             raise ValueError("a corner without a damper needs its linear c1")
-        ds0 = c_lin = c_max = _per_variant("c1", c1, B)
+        ds0 = c_lin = c_max = per_variant("c1", c1, B)
         linear = np.ones(B)
     elif damper.kind == "table":
         x, y = np.array(damper.points).T
@@ -264,29 +257,22 @@ def _corner(elements: Elements, c1: FloatArray | None, B: int) -> _Corner:
         c_lin, c_max, linear = np.full(B, s0), damper.max_slope * np.ones(B), z
     elif damper.kind == "degressive":
         degressive = not damper.is_linear
-        cc = _per_variant("damper compression", damper.compression, B)
-        crb = _per_variant("damper rebound", damper.rebound, B)
-        dc = _per_variant("damper compression_degressivity", damper.d_compression, B)
-        dr = _per_variant("damper rebound_degressivity", damper.d_rebound, B)
+        cc = per_variant("damper compression", damper.compression, B)
+        crb = per_variant("damper rebound", damper.rebound, B)
+        dc = per_variant("damper compression_degressivity", damper.d_compression, B)
+        dr = per_variant("damper rebound_degressivity", damper.d_rebound, B)
         ds0 = cc
         c_lin, c_max = cc, np.maximum(cc, crb)
         linear = np.full(B, 1.0 if damper.is_linear else 0.0)
     else:
-        cc_ = _per_variant("damper compression", damper.compression, B)
-        cr_ = _per_variant("damper rebound", damper.rebound, B)
+        cc_ = per_variant("damper compression", damper.compression, B)
+        cr_ = per_variant("damper rebound", damper.rebound, B)
         ds0 = cc_
         if not damper.is_linear:
             d_e, d_ds = [np.zeros(B)], [cr_ - cc_]
         c_lin, c_max = cc_, np.maximum(cc_, cr_)
         linear = np.full(B, 1.0 if damper.is_linear else 0.0)
-    rows: list[tuple[list[FloatArray], list[FloatArray]]] = [(d_e, d_ds)]
-    for stop in (elements.bump_stop, elements.rebound_stop):
-        if stop is None:
-            rows.append(([], []))
-            continue
-        clearance = _per_variant("stop clearance", stop.clearance, B)
-        e, ds = stop.knots()
-        rows.append(([clearance + v for v in e], [np.full(B, v) for v in ds]))
+    rows = [(d_e, d_ds), *stop_knot_rows(elements, B)]
     return _Corner(
         da, ds0, cc, dc, crb, dr, degressive, c_lin, c_max, linear, rows,
         elements.tire == "unilateral",
@@ -495,7 +481,7 @@ def simulate_ride_nonlinear(
     scale = np.ascontiguousarray(np.broadcast_to(scale, (B, nc)), dtype=np.float64)
     if not np.all(np.isfinite(scale)):
         raise ValueError("road_scale must be finite")
-    grav = _per_variant("g", g, B)
+    grav = per_variant("g", g, B)
     if not np.all(np.isfinite(grav)) or np.any(grav <= 0.0):
         raise ValueError("g must be positive and finite")
     n_threads = check_threads(threads)
@@ -503,7 +489,7 @@ def simulate_ride_nonlinear(
     rates = dict(c1 or {})
     per_corner = [elements[_axle(c)] for c in corners]
     c1s = [
-        None if rates.get(_axle(c)) is None else _per_variant("c1", rates[_axle(c)], B)
+        None if rates.get(_axle(c)) is None else per_variant("c1", rates[_axle(c)], B)
         for c in corners
     ]
     P, lay, kn, nk, deg, wd, sp = _pack(model, per_corner, c1s, static, dt)
