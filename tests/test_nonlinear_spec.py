@@ -93,7 +93,7 @@ def test_elements_parse_with_fuzzy_rates_and_the_default_stop_table() -> None:
         ({"c1": None}, "model.c1", "field required"),
         (
             {"c1": None, "damper": {"compression": -1.0, "rebound": 2000.0}},
-            "model.damper.bilinear.compression",
+            "model.damper.compression",
             "positive",
         ),
         (
@@ -101,12 +101,12 @@ def test_elements_parse_with_fuzzy_rates_and_the_default_stop_table() -> None:
                 "c1": None,
                 "damper": {"type": "table", "points": [[-1, -500], [0, 0], [1, 400], [0.5, 600]]},
             },
-            "model.damper.table.points",
+            "model.damper.points",
             "strictly increasing",
         ),
         (
             {"c1": None, "damper": {"type": "table", "points": [[-1, -500], [0, 0], [1, -100]]}},
-            "model.damper.table.points",
+            "model.damper.points",
             "negative slope",
         ),
         (
@@ -119,7 +119,7 @@ def test_elements_parse_with_fuzzy_rates_and_the_default_stop_table() -> None:
                     "rebound_degressivity": -0.5,
                 },
             },
-            "model.damper.degressive.rebound_degressivity",
+            "model.damper.rebound_degressivity",
             "negative slope",
         ),
         ({"bump_stop": {"clearance": 0.0}}, "model.bump_stop.clearance", "> 0"),
@@ -140,7 +140,22 @@ def test_bad_elements_are_refused_naming_the_field(
     model: dict[str, Any], field: str, fragment: str
 ) -> None:
     errs = errors(paper(**model))
-    assert any(e["field"].startswith(field) and fragment in e["message"] for e in errs), errs
+    assert any(e["field"] == field and fragment in e["message"] for e in errs), errs
+
+
+@pytest.mark.parametrize(
+    "damper, field",
+    [
+        ({"compression": 900.0, "rebound": -5.0}, "model.front.damper.rebound"),
+        ({"type": "table", "points": [[-1, -500], [0, 0], [1, -100]]}, "model.front.damper.points"),
+    ],
+)
+def test_an_axle_s_bad_damper_is_named_by_its_spec_path(damper: dict[str, Any], field: str) -> None:
+    """The error names the field as the spec writes it (no union tag such as ``bilinear``):
+    the CLI's one line, the API's 422 and the dashboard's field all use this path."""
+    data = copy.deepcopy(load_preset("full-car-nonlinear"))
+    data["model"]["front"]["damper"] = damper
+    assert field in [e["field"] for e in errors(data)]
 
 
 def test_an_explicit_null_c1_beside_a_damper_is_the_damper_alone() -> None:

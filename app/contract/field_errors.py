@@ -22,14 +22,15 @@ _UNION_TAGS = frozenset(
     {"number", "triangular", "trapezoidal", "cuts"}  # a parameter
     | {"iso8608", "profile", "crg"}  # the road
     | {"ammon", "identical", "independent"}  # the tracks' coherence
+    | {"bilinear", "degressive", "table"}  # a damper (a nonlinear element)
     | set(catalog.MODEL_TYPES)  # the model
 )
 _UNION_FIELDS = frozenset(
-    {"road", "coherence", "model"}
+    {"road", "coherence", "model", "damper"}
     | {p.field.rsplit(".", 1)[-1] for m in catalog.MODEL_TYPES for p in catalog.model_parameters(m)}
 )
-"""Fields whose value is a tagged union: the model, the road, its coherence, and every parameter
-(a number or a fuzzy one)."""
+"""Fields whose value is a tagged union: the model, the road, its coherence, a damper (the
+quarter car's or an axle's), and every parameter (a number or a fuzzy one)."""
 
 
 def field_path(loc: tuple[int | str, ...]) -> str:
