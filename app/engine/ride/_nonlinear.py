@@ -73,6 +73,7 @@ from app.engine.ride._nlkernel import (
     L_X0,
     ride_nonlinear_kernel,
 )
+from app.engine.ride._simulate import reduced_result
 from app.engine.ride._statespace import discretize, state_space
 from app.engine.simulate import LANES, SimulationResult, check_threads
 
@@ -558,26 +559,13 @@ def simulate_ride_nonlinear(
             )  # fmt: skip
             hists |= {f"{c}_{name}": forces[name] for name in ELEMENT_FORCES}
             hists[f"{c}_suspension_velocity"] = hist[slot[K_RATE, m]]
-    ef, ei = env_f[0], env_i[0].astype(np.intp)
     fractions = {
         f"{c}_{state}": counts[:, s * nc + m] / N
         for s, state in enumerate(RIDE_FRACTIONS)
         for m, c in enumerate(corners)
     }
-    return SimulationResult(
-        outputs=names,
-        n_variants=B,
-        n_steps=N,
-        dt=dt,
-        maximum={n: red_f[:, i].copy() for n, i in o.items()},
-        minimum={n: red_f[:, ny + i].copy() for n, i in o.items()},
-        rms={n: np.sqrt(red_f[:, 2 * ny + i] / N) for n, i in o.items()},
-        argmax_time={n: red_i[:, i].astype(np.intp) for n, i in o.items()},
-        argmin_time={n: red_i[:, ny + i].astype(np.intp) for n, i in o.items()},
-        histories=hists,
-        envelope_max={n: ef[i].copy() for n, i in o.items()} if envelope else None,
-        envelope_min={n: ef[ny + i].copy() for n, i in o.items()} if envelope else None,
-        envelope_argmax={n: ei[i].copy() for n, i in o.items()} if envelope else None,
-        envelope_argmin={n: ei[ny + i].copy() for n, i in o.items()} if envelope else None,
-        fractions=fractions,
-    )
+    return reduced_result(
+        names, N, dt, red_f, red_i,
+        env_f[0] if envelope else None, env_i[0] if envelope else None,
+        hists, fractions=fractions,
+    )  # fmt: skip

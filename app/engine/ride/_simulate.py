@@ -9,6 +9,7 @@ the reductions come back as a :class:`~app.engine.simulate.SimulationResult`.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -168,23 +169,47 @@ def simulate_ride(
         red_f, red_i, ef, ei, hist = run_kernel(
             spec, coef, index, table, envelope=envelope, hist_slot=slots, threads=n_threads
         )
+    return reduced_result(
+        names, N, dt, red_f, red_i, ef, ei,
+        None if hist is None else {n: hist[i] for i, n in enumerate(names)},
+        weighted_rms=weighted_rms,
+    )  # fmt: skip
+
+
+def reduced_result(
+    names: tuple[str, ...],
+    n_steps: int,
+    dt: float,
+    red_f: NDArray[np.float64],
+    red_i: NDArray[np.int64],
+    ef: NDArray[np.float64] | None,
+    ei: NDArray[np.int64] | None,
+    histories: dict[str, NDArray[np.float64]] | None,
+    **extra: Any,
+) -> SimulationResult:
+    """The :class:`SimulationResult` of a ride kernel's reductions over ``n_steps`` samples:
+    ``red_f`` (B, 3·ny) = max, min, sum of squares and ``red_i`` (B, 2·ny) = the first indices of
+    the extremes of the kernel's ``ny`` rows, the outputs ``names`` first (in order; rows after
+    them are the kernel's hidden ones); the envelopes ``ef`` (2·ny, N) and their indices ``ei``
+    (maxima first), None without; ``extra``: further fields (``weighted_rms``, ``fractions``)."""
+    ny = red_i.shape[1] // 2
     o = {name: i for i, name in enumerate(names)}
     return SimulationResult(
         outputs=names,
-        n_variants=B,
-        n_steps=N,
+        n_variants=red_f.shape[0],
+        n_steps=n_steps,
         dt=dt,
         maximum={n: red_f[:, i].copy() for n, i in o.items()},
         minimum={n: red_f[:, ny + i].copy() for n, i in o.items()},
-        rms={n: np.sqrt(red_f[:, 2 * ny + i] / N) for n, i in o.items()},
+        rms={n: np.sqrt(red_f[:, 2 * ny + i] / n_steps) for n, i in o.items()},
         argmax_time={n: red_i[:, i].astype(np.intp) for n, i in o.items()},
         argmin_time={n: red_i[:, ny + i].astype(np.intp) for n, i in o.items()},
-        histories=None if hist is None else {n: hist[i] for n, i in o.items()},
+        histories=histories,
         envelope_max=None if ef is None else {n: ef[i].copy() for n, i in o.items()},
         envelope_min=None if ef is None else {n: ef[ny + i].copy() for n, i in o.items()},
         envelope_argmax=None if ei is None else {n: ei[i].astype(np.intp) for n, i in o.items()},
         envelope_argmin=(
             None if ei is None else {n: ei[ny + i].astype(np.intp) for n, i in o.items()}
         ),
-        weighted_rms=weighted_rms,
+        **extra,
     )
