@@ -9,42 +9,39 @@ five outputs and the airborne / stop shares. One thread; throughputs from the be
 wall time printed too, with the load average.
 
 The kernel (:mod:`app.engine.nonlinear._regime`) takes each interval's exact step of the lane's
-regime (the elements are piecewise linear) and integrates the ~5 % of *event* intervals, where
-a knot is crossed, in pieces by Taylor series; its error against ``solve_ivp`` is 1e-11 to
-9e-10 of each output's range (tests/test_nonlinear.py).
+regime (the elements are piecewise linear) and takes the ~5 % of *event* intervals, where a
+knot is crossed, in pieces, each on the quintic Hermite interpolant between its start and its
+regime's exact step from there; its error against ``solve_ivp`` is 4e-12 to 9e-10 of each
+output's range (tests/test_nonlinear.py).
 
-Measured (2 shared CPUs, load average 2.8; the first call compiles in 11-17 s, 0.2 s from the
-cache): the kernel 50.4-56.0 ms per call at best (4,570-5,080/s) against 54.7-59.5 ms of the
-Illinois root search in the same process, calls alternating (paired median 1.058-1.063 times
-faster); the script's own runs under that load ``nonlinear_sims_per_s_per_core=4432.7
-ratio_vs_linear=0.1047`` and 3,477/s (0.175: the linear kernel's throughput varies the ratio,
-19,800-42,300/s in those runs), 5.0 % event intervals; ``ratio_vs_solve_ivp`` 10,300-11,400
-(solve_ivp 0.35-0.40/s). The RK4 kernel (the degressive damper's,
-:mod:`app.engine.nonlinear._kernel`): 310/s against the linear kernel's 13,565/s at a load of
-1.0 (``ratio_vs_linear=0.0228``). Below the 10,000/s of issue 23.
+Measured (2 shared CPUs, load average 3.4-3.8: a CI run on them; the first call compiles in
+11-17 s, 0.2 s from the cache): the kernel 56-59 ms per call (median of 21) against 69-72 ms
+with Taylor series for the event steps' pieces, calls alternating in one process (paired
+median 1.23 times faster, three runs); the script's own runs, alternating with the Taylor
+version's, ``nonlinear_sims_per_s_per_core`` 3,913-4,377 against 3,501-3,639 (paired median
+1.20), ``ratio_vs_linear`` 0.285-0.312 (the linear kernel 12,500-15,400/s), 5.0 % event
+intervals; ``ratio_vs_solve_ivp`` 17,600 (solve_ivp 0.24/s at that load). The RK4 kernel (the
+degressive damper's, :mod:`app.engine.nonlinear._kernel`): 310/s against the linear kernel's
+13,565/s at a load of 1.0 (``ratio_vs_linear=0.0228``). Below the 10,000/s of issue 23.
 
-Where the time goes (cycle counters, ``llvm.readcyclecounter``, in an instrumented copy of the
-kernel; per counter the least of 9 calls, B = 256, ~156 M ticks per call, with the Illinois
-root search): the event steps ~620 ticks each and the re-entry into the new regime ~120
-(127,500 events per call; with the dispatch over the lanes 67 % of the call: a scalar,
-latency-bound chain of two Taylor series, ~270 ticks together, the root of the cubic ~120, the
-rest the pieces' set-up and boundary tests, then the knot search, the copy of the regime's 41
-values into the lane rows and the regime coefficients on first use), the exact-step vector
-loop 9 % (vectorized 4-wide, ~5.5 ticks per lane and step), the reductions 6 %, the road loads
-4.5 %. The root search is the event's costliest part for its latency (1.01 searches per event,
-5.1 evaluations of the cubic each by Illinois, each behind a division; one secant step in its
-place, for timing only, takes 19 % off the call): Newton's method from the regula falsi point,
-and no derivative roots where the interval is one monotone piece, take 6 % off. The Taylor
-series are not (two interleaved chains of ``A²`` make one 15-25 % faster alone and the call
-no faster: the out-of-order core already overlaps them). Every function of the kernel
-but its allocating wrapper is compiled without numba's reference counting: with it, each call
-of a helper increments and decrements its ~15 array arguments atomically, ~0.3 µs per event
-(104 ms per call instead of 61 ms, bitwise the same results). Without events the call takes
-22 ms (11,400/s): the event steps must be batched across lanes (SIMD) or made cheaper still
-to approach 10,000/s. They are real crossings (2.0 pieces per event, 0.2 % of them none and
-0.9 % more than one; per variant ~500 in the 10 s: the stop table's knots 38 %, the damper's
-``v = 0`` 37 %, the tire's lift-off and landing 25 %; the knots are minimal: collinear table
-points are none), not to be made rarer exactly.
+Where the time goes (B = 256, at that load; variants of the kernel for timing only, each
+alternating with it, best of 11 calls): 127,500 event steps per call, ~22 ms of the ~58 ms
+(~0.17 µs each: a scalar, latency-bound chain per lane of the root search, the interpolant at
+the cut, the new regime's exact step from there, the interpolant at the interval's end and the
+boundary tests of each piece), ~4 ms the re-entry into the new regime (the knot search, the
+copy of the regime's 41 values into the lane rows, its outputs; a second re-entry per event
+adds 3.5-4 ms), the other ~34 ms the exact-step vector loop (vectorized 4-wide), the
+reductions, the road loads and the dispatch over the lanes. The root search is ~7 ms of the
+event steps (one secant step in its place takes 9-10 % off the call; 1.01 searches per
+event); stopping its Newton iteration at 1e-9 of its scale instead of 1e-14 gains nothing
+measurable. Every function of the kernel but its allocating wrapper is compiled without
+numba's reference counting: with it, each call of a helper increments and decrements its ~15
+array arguments atomically, ~0.3 µs per event. The event steps are real crossings (2.0 pieces
+per event, 0.2 % of them none and 0.9 % more than one; per variant ~500 in the 10 s: the stop
+table's knots 38 %, the damper's ``v = 0`` 37 %, the tire's lift-off and landing 25 %; the
+knots are minimal: collinear table points are none), not to be made rarer exactly: to
+approach 10,000/s they must be batched across lanes (SIMD), and the exact steps' loop made
+cheaper.
 
 Compared, in the same run, with
 * the linear kernel (:func:`app.engine.simulate.simulate`) on the same batch and road (the

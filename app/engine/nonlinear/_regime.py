@@ -25,25 +25,40 @@ Per sample interval, for every lane of a chunk of LANES variants:
   it). The interpolant's error is ``h⁴/384·max|d⁗|`` and ``|d⁗| <~ ρ_r³·|d'|``: the margin
   is eight times that estimate (an estimate, not a proof; what a shallower graze would miss is
   a force of a slope change times a depth below the margin for less than a step).
-* **an event step** otherwise, for that lane alone: the interval in pieces, each in its regime
-  by the regime's Taylor series (terms to the bound 2^-53, substeps of ``h·ρ_r <= 1/2``; the
-  first piece's end is the exact step already taken), cut at the first root of a boundary's
-  cubic Hermite interpolant in the piece (on its monotone pieces by Newton's method from the
-  regula falsi point, kept in the bracket, to 1e-14 of its scale; the interval is one
-  monotone piece, without the derivative's roots computed, when the derivative has one sign
-  at both ends and its vertex outside);
-  the regime is switched across that boundary and the rest of the interval integrated alike.
-  The root's error (``O(h⁴)``) enters the state only at second order, since every element
-  force is continuous at its knots.
+* **an event step** otherwise, for that lane alone: the interval in pieces, each in its
+  regime, cut at the first root of a boundary's cubic Hermite interpolant in the piece (on
+  its monotone pieces by Newton's method from the regula falsi point, kept in the bracket, to
+  1e-14 of its scale; the interval is one monotone piece, without the derivative's roots
+  computed, when the derivative has one sign at both ends and its vertex outside); the regime
+  is switched across that boundary and the rest of the interval taken alike. The root's error
+  (``O(h⁴)``) enters the state only at second order, since every element force is continuous
+  at its knots. A piece's states lie on its regime's own trajectory: from the piece's start
+  ``p`` at ``t_p`` that is the solution of a linear ODE with a linear road (the augmented
+  system), smooth, and on ``[t_p, t_p + h]`` it is the quintic Hermite interpolant of ``p``
+  and the *anchor* ``q`` (the regime's exact step over a whole ``h`` from ``p``, the road
+  continued at its slope past the interval's end; for the first piece the exact step already
+  taken) with their first and second derivatives from the regime's dynamics, to
+  ``h⁶/46080·max|x⁽⁶⁾|``. The piece's end at ``h`` (the first piece's: the anchor itself) and
+  its cut are points of that interpolant: a 4×4 step and a few dozen independent operations
+  in place of a latency-bound Taylor series. In a regime with ``h·ρ_r`` above
+  :data:`HR_QUINTIC` (the stop table's last, steep segment) they are Taylor series instead
+  (terms to the bound 2^-53, substeps of ``h·ρ_r <= 1/2``).
 
-The error is rounding plus grazes shallower than the margin. tests/test_nonlinear.py measures
-it against ``solve_ivp`` (DOP853, rtol 1e-10, restarted at every sample) on lift-off roads
-that hit both stops: every output's extremes within 1e-8 of its range (measured 1e-11 to 9e-10:
-the reference's own error), the histories within 1e-5. With every element out of reach the
-regime never changes and the step is the linear quarter car's exact FOH step to rounding (2e-13
-of the range against :func:`app.engine.simulate.simulate`). On the class-E road of
-``benchmarks/bench_nonlinear.py`` about 5 % of the intervals are event steps, nearly all with
-one boundary crossed.
+The error is rounding, grazes shallower than the margin and the quintic interpolant's error
+at the event steps' cuts and ends: ``h⁶/46080·max|x⁽⁶⁾|``, about ``(h·ρ_r)⁶/46080`` of the
+state's variation scale ``|x'|/ρ_r`` since ``|x⁽⁶⁾| <~ ρ_r⁵·|x'|`` (the paper car's regimes,
+``h·ρ_r`` 0.09-0.34: 1e-11 to 3.4e-8; measured against ``expm`` on random states 1e-12 to 1e-8
+of ``max|x'|/ρ_r``, the error itself 0.9-1.15 times the ``max|x⁽⁶⁾|`` bound), where Taylor
+series are exact to rounding. Against the Taylor series on every piece, on the class-E road of
+``benchmarks/bench_nonlinear.py`` (64 variants, 10^4 samples): the histories within 2.3e-10 of
+each output's range, the extremes within 8e-11. tests/test_nonlinear.py measures the error
+against ``solve_ivp`` (DOP853, rtol 1e-10, restarted at every sample) on lift-off roads that
+hit both stops: every output's extremes within 1e-8 of its range (measured 4e-12 to 9e-10,
+as with Taylor series: the reference's own error), the histories within 1e-5 (measured 1.4e-8
+at most). With every element out of reach the regime never changes and the step is the linear
+quarter car's exact FOH step to rounding (2e-13 of the range against
+:func:`app.engine.simulate.simulate`). On the class-E road about 5 % of the intervals are
+event steps, nearly all with one boundary crossed.
 
 Every lane is computed by the same code from its own data only (a vector loop computes each
 lane as the scalar code would), so a variant's result does not depend on the batch it is in,
@@ -55,9 +70,11 @@ and every helper are compiled without numba's reference counting (:data:`_NO_NRT
 allocate nothing), so that a helper's array arguments cost no atomic increment and decrement
 per call (on the event path ~30 of them per event, about half its time); the re-entry into a
 regime is inlined and starts its knot searches from the lane's last segments. On the
-benchmark's class-E road a call of B = 256 variants over 10^4 samples takes 50-56 ms on one
-core (load average 2.8), 22 ms of it without the event steps (~0.2 µs each with the re-entry
-into the new regime; the docstring of ``benchmarks/bench_nonlinear.py`` has the profile).
+benchmark's class-E road a call of B = 256 variants over 10^4 samples takes 56-59 ms on one
+core at a load average of 3.5 (with Taylor series for the event steps' pieces: 69-72 ms; the
+two alternating in one process, paired median 1.23 times faster); ~22 ms of it are the event
+steps (~0.17 µs each; ~7 ms of that the root search) and ~4 ms the re-entry into the new
+regime (the docstring of ``benchmarks/bench_nonlinear.py`` has the profile).
 """
 
 from __future__ import annotations
@@ -82,6 +99,11 @@ N_OUT: Final[int] = 5
 NY: Final[int] = 9
 #: Most pieces of one event step (beyond, the rest of the interval is one piece).
 MAX_PIECES: Final[int] = 64
+#: An event step's pieces in a regime with ``h·ρ_r`` up to this lie on the quintic Hermite
+#: interpolant (error estimate ``(h·ρ_r)^6/46080`` of ``|x'|/ρ_r``: 3.4e-7 at 1/2), beyond on
+#: the Taylor series: the stop table's last segment, ``h·ρ_r`` 0.7-0.85 for the paper car, where
+#: the quintic misses tests/test_nonlinear_steep.py's extremes by 1.6e-5 of the range.
+HR_QUINTIC: Final[float] = 0.5
 _FASTMATH = {"contract"}
 #: numba's option for code that allocates no array: no reference counting, so passing an array
 #: to a helper costs no atomic increment and decrement (every function here but
@@ -98,11 +120,40 @@ _THR = np.array(
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
-def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _rates(K, C, F0, k2t, T0, im1, im2, x0, x1, x2, x3, u, du):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The accelerations ``a1, a2`` of the body and the wheel at state ``x`` and road height
+    ``u`` in a regime, and their rates ``j1, j2`` (road rate ``du``): ``x' = (x2, x3, a1, a2)``,
+    ``x'' = (a1, a2, j1, j2)``."""
+    f = K * (x0 - x1) + C * (x2 - x3) + F0
+    tf = k2t * (u - x1) + T0
+    a1 = -f * im1
+    a2 = (f + tf) * im2
+    fp = K * (x2 - x3) + C * (a1 - a2)
+    j1 = -fp * im1
+    j2 = (fp + k2t * (du - x3)) * im2
+    return a1, a2, j1, j2
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
+def _quintic(p, dp, ddp, q, dq, ddq, h, t):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The quintic Hermite interpolant on ``[0, h]`` of value ``p``, slope ``dp`` and second
+    derivative ``ddp`` at 0 and ``q``, ``dq``, ``ddq`` at ``h``, at the fraction ``t`` of
+    ``h`` (written from ``p`` and ``q - p``: its rounding is that of the change)."""
+    t3 = t * t * t
+    b5 = t3 * (10.0 + t * (-15.0 + 6.0 * t))
+    b1 = t + t3 * (-6.0 + t * (8.0 - 3.0 * t))
+    b4 = t3 * (-4.0 + t * (7.0 - 3.0 * t))
+    b2 = 0.5 * t * t + t3 * (-1.5 + t * (1.5 - 0.5 * t))
+    b3 = t3 * (0.5 + t * (-1.0 + 0.5 * t))
+    return p + (q - p) * b5 + h * (dp * b1 + dq * b4) + (h * h) * (ddp * b2 + ddq * b3)
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
+def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Advance the augmented state ``z`` (7,) by ``sigma`` in place: the regime's Taylor series
     in ``m`` substeps of ``sigma·rho/m <= 1/2``, each to the first term ``n`` whose bound
-    ``(sigma·rho/m)^n/n!`` is below 1.1e-16 (:data:`_THR`; 15 terms at 1/2, 13 at the paper
-    car's ``h·ρ`` of 0.26). ``T``, ``D``: unused scratch (kept for the signature)."""
+    ``(sigma·rho/m)^n/n!`` is below 1.1e-16 (:data:`_THR`; 15 terms at 1/2): the event step's
+    pieces in the regimes too stiff for the quintic interpolant (:data:`HR_QUINTIC`)."""
     m = max(1, int(np.ceil(sigma * rho * 2.0)))
     hs = sigma / m
     hr = hs * rho
@@ -137,8 +188,8 @@ def _taylor(K, C, F0, k2t, T0, im1, im2, rho, z, sigma, T, D):  # type: ignore[n
 @njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
 def _regime_coef(K, C, F0, k2t, T0, im1, im2, rho, h, out, E, E2, z, T, D):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The regime's exact FOH step over ``h`` into ``out`` (N_RC,): ``E = exp(M h)`` by Taylor
-    series on the columns at ``h/2^s`` (``h·ρ/2^s <= 1/2``; the recursion of :func:`_taylor`,
-    the columns side by side), squared ``s`` times."""
+    series on the columns at ``h/2^s`` (``h·ρ/2^s <= 1/2``; the columns side by side), squared
+    ``s`` times."""
     s = 0
     while h * rho > 0.5 * 2.0**s and s < 60:
         s += 1
@@ -699,11 +750,8 @@ def _run_chunks(  # type: ignore[no-untyped-def]
                     b = bs[j]
                     L[(_CNT + 3) * W + j] += 1.0
                     x0, x1, x2, x3, iS, iD = _event_step(
-                        b, L[_X * W + j], L[(_X + 1) * W + j], L[(_X + 2) * W + j],
-                        L[(_X + 3) * W + j], L[_XN * W + j], L[(_XN + 1) * W + j],
-                        L[(_XN + 2) * W + j], L[(_XN + 3) * W + j], L[_U0 * W + j],
-                        L[_U1 * W + j], h, int(L[_SEG * W + j]), int(L[(_SEG + 1) * W + j]),
-                        var, sk, sK, sF, dk, dC, dF, unilateral, z, T, Dd, D0, P0, D1, P1,
+                        j, b, L, h, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, RC, have,
+                        E, E2, z, T, Dd, D0, P0, D1, P1,
                     )  # fmt: skip
                     L[_SEG * W + j] = float(iS)
                     L[(_SEG + 1) * W + j] = float(iD)
@@ -723,20 +771,12 @@ def _run_chunks(  # type: ignore[no-untyped-def]
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
 def _event_step(  # type: ignore[no-untyped-def]
+    j,
     b,
-    x0,
-    x1,
-    x2,
-    x3,
-    e0,
-    e1,
-    e2,
-    e3,
-    u0,
-    u1,
+    L,
     h,
-    iS,
-    iD,
+    nT,
+    nD,
     var,
     sk,
     sK,
@@ -745,6 +785,10 @@ def _event_step(  # type: ignore[no-untyped-def]
     dC,
     dF,
     unilateral,
+    RC,
+    have,
+    E,
+    E2,
     z,
     T,
     Dd,
@@ -753,90 +797,126 @@ def _event_step(  # type: ignore[no-untyped-def]
     D1,
     P1,
 ):  # pragma: no cover - compiled
-    """The interval ``[0, h]`` from state ``x`` in pieces: each piece in its regime by Taylor
-    series, cut at the first boundary its cubic Hermite interpolant reaches (module docstring).
-    ``e``: the end of the first piece, the exact step in the start regime; ``iS``, ``iD``: the
-    start regime's segments (or neighbours: the search's start). Returns the state at ``h`` and
-    the segments of the last piece's regime."""
-    im1, im2, k1, k2, W = var[b, 0], var[b, 1], var[b, 2], var[b, 3], var[b, 4]
+    """The interval ``[0, h]`` of lane ``j`` (variant ``b``) in pieces: each piece in its
+    regime on the quintic Hermite interpolant between its start and the regime's exact step
+    over ``h`` from there, cut at the first boundary its cubic Hermite interpolant reaches
+    (module docstring). From the lane's rows: the start state (``_X``), the exact step in the
+    start regime (``_XN``: the first piece's anchor and end), the road heights, the start
+    regime's segments (or neighbours: the search's start). Regime coefficients are computed
+    into ``RC[j]`` on first use. Returns the state at ``h`` and the segments of the last
+    piece's regime. (The lane's rows rather than their values as arguments: a call of more
+    than 30 arguments compiles to one with ``*args``, which numba cannot inline.)"""
+    Wl = LANES
+    x0, x1 = L[_X * Wl + j], L[(_X + 1) * Wl + j]
+    x2, x3 = L[(_X + 2) * Wl + j], L[(_X + 3) * Wl + j]
+    q0, q1 = L[_XN * Wl + j], L[(_XN + 1) * Wl + j]
+    q2, q3 = L[(_XN + 2) * Wl + j], L[(_XN + 3) * Wl + j]
+    u0, u1 = L[_U0 * Wl + j], L[_U1 * Wl + j]
+    iS, iD = int(L[_SEG * Wl + j]), int(L[(_SEG + 1) * Wl + j])
+    im1, im2, k2, W = var[b, 0], var[b, 1], var[b, 3], var[b, 4]
     nsk = sk.shape[1]
     ndk = dk.shape[1]
     du = (u1 - u0) / h
+    inv_h = 1.0 / h
     t = 0.0
-    s = x0 - x1
-    v = x2 - x3
-    raw = W + k2 * (u0 - x1)
-    iS = _segment(sk[b], nsk, s, iS)
-    iD = _segment(dk[b], ndk, v, iD)
-    iT = 1 if (unilateral and raw <= 0.0) else 0
+    iS = _segment(sk[b], nsk, x0 - x1, iS)
+    iD = _segment(dk[b], ndk, x2 - x3, iD)
+    iT = 1 if (unilateral and W + k2 * (u0 - x1) <= 0.0) else 0
     y0, y1, y2, y3 = x0, x1, x2, x3
-    piece = 0
     for piece in range(MAX_PIECES):
         sigma = h - t
         if sigma <= 0.0:
             break
-        K = k1 + sK[b, iS]
-        Cr = dC[b, iD]
-        F0 = sF[b, iS] + dF[b, iD]
-        k2t = 0.0 if iT == 1 else k2
-        T0 = -W if iT == 1 else 0.0
-        rho = np.sqrt((K + k2t) * (im1 + im2)) + Cr * (im1 + im2)
+        r = (iS * nD + iD) * nT + iT
+        if not have[j, r]:
+            _regime_info(r, b, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, h, RC[j, r],
+                         E, E2, z, T, Dd)  # fmt: skip
+            have[j, r] = True
+        c = RC[j, r]
+        K, Cr, F0, k2t, T0 = c[N_RC], c[N_RC + 1], c[N_RC + 2], c[N_RC + 3], c[N_RC + 4]
+        lo_s, hi_s, lo_v, hi_v = c[N_RC + 6], c[N_RC + 7], c[N_RC + 8], c[N_RC + 9]
+        ts = c[N_RC + 10]
         ut = u0 + du * t
+        uq = ut + du * h if piece > 0 else u1
+        rho = c[N_RC + 12]
+        quintic = rho * h <= HR_QUINTIC
+        if piece > 0 and quintic:
+            # the anchor: the regime's exact step over h from the piece's start, the road
+            # continued at its slope
+            q0 = (c[0] * y0 + c[1] * y1) + (c[2] * y2 + c[3] * y3)
+            q1 = (c[4] * y0 + c[5] * y1) + (c[6] * y2 + c[7] * y3)
+            q2 = (c[8] * y0 + c[9] * y1) + (c[10] * y2 + c[11] * y3)
+            q3 = (c[12] * y0 + c[13] * y1) + (c[14] * y2 + c[15] * y3)
+            q0 += c[16] * ut + c[20] * uq + c[24]
+            q1 += c[17] * ut + c[21] * uq + c[25]
+            q2 += c[18] * ut + c[22] * uq + c[26]
+            q3 += c[19] * ut + c[23] * uq + c[27]
         # the piece's start: distances (clipped at 0: the state is in this regime)
-        s = y0 - y1
+        a1, a2, j1, j2 = _rates(K, Cr, F0, k2t, T0, im1, im2, y0, y1, y2, y3, ut, du)
         v = y2 - y3
-        raw = W + k2 * (ut - y1)
-        f = K * s + Cr * v + F0
-        tf = k2t * (ut - y1) + T0
-        ar = -f * im1 - (f + tf) * im2
-        lo_s = sk[b, iS - 1] if iS > 0 else -_FAR
-        hi_s = sk[b, iS] if iS < nsk else _FAR
-        lo_v = dk[b, iD - 1] if iD > 0 else -_FAR
-        hi_v = dk[b, iD] if iD < ndk else _FAR
-        ts = (-1.0 if iT == 1 else 1.0) if unilateral else 0.0
-        _dist(lo_s, hi_s, lo_v, hi_v, ts, s, v, raw, v, ar, k2 * (du - y3), D0, P0)
-        for q in range(5):
-            D0[q] = max(D0[q], 0.0)
+        _dist(lo_s, hi_s, lo_v, hi_v, ts, y0 - y1, v, W + k2 * (ut - y1), v, a1 - a2,
+              k2 * (du - y3), D0, P0)  # fmt: skip
+        for qq in range(5):
+            D0[qq] = max(D0[qq], 0.0)
+        # the anchor's rates (unused by a Taylor piece after the first)
+        b1, b2, g1, g2 = _rates(K, Cr, F0, k2t, T0, im1, im2, q0, q1, q2, q3, uq, du)
+        # the piece's end in the same regime: the exact step itself for the first piece
         if piece == 0:
-            z[0], z[1], z[2], z[3] = e0, e1, e2, e3
+            n0, n1, n2, n3 = q0, q1, q2, q3
+            n_a1, n_a2 = b1, b2
         else:
-            z[0], z[1], z[2], z[3], z[4], z[5], z[6] = y0, y1, y2, y3, ut, du, 1.0
-            _taylor(K, Cr, F0, k2t, T0, im1, im2, rho, z, sigma, T, Dd)
-        # the piece's end in the same regime
-        s1 = z[0] - z[1]
-        v1 = z[2] - z[3]
-        raw1 = W + k2 * (u1 - z[1])
-        f1 = K * s1 + Cr * v1 + F0
-        tf1 = k2t * (u1 - z[1]) + T0
-        ar1 = -f1 * im1 - (f1 + tf1) * im2
-        _dist(lo_s, hi_s, lo_v, hi_v, ts, s1, v1, raw1, v1, ar1, k2 * (du - z[3]), D1, P1)
+            if quintic:
+                tf = sigma * inv_h
+                n0 = _quintic(y0, y2, a1, q0, q2, b1, h, tf)
+                n1 = _quintic(y1, y3, a2, q1, q3, b2, h, tf)
+                n2 = _quintic(y2, a1, j1, q2, b1, g1, h, tf)
+                n3 = _quintic(y3, a2, j2, q3, b2, g2, h, tf)
+            else:
+                z[0], z[1], z[2], z[3], z[4], z[5], z[6] = y0, y1, y2, y3, ut, du, 1.0
+                _taylor(K, Cr, F0, k2t, T0, im1, im2, rho, z, sigma)
+                n0, n1, n2, n3 = z[0], z[1], z[2], z[3]
+            n_a1, n_a2, _, _ = _rates(K, Cr, F0, k2t, T0, im1, im2, n0, n1, n2, n3, u1, du)
+        v1 = n2 - n3
+        _dist(lo_s, hi_s, lo_v, hi_v, ts, n0 - n1, v1, W + k2 * (u1 - n1), v1, n_a1 - n_a2,
+              k2 * (du - n3), D1, P1)  # fmt: skip
         # the first boundary reached in the piece
         t_hit = 2.0
         q_hit = -1
-        for q in range(5):
-            if D0[q] >= _FAR:
+        for qq in range(5):
+            if D0[qq] >= _FAR:
                 continue
             if (
-                D1[q] > 0.0
-                and D0[q] + sigma * P0[q] / 3.0 > 0.0
-                and D1[q] - sigma * P1[q] / 3.0 > 0.0
+                D1[qq] > 0.0
+                and D0[qq] + sigma * P0[qq] / 3.0 > 0.0
+                and D1[qq] - sigma * P1[qq] / 3.0 > 0.0
             ):
                 continue
-            tq = _first_root(D0[q], P0[q], D1[q], P1[q], sigma)
-            if tq > 1.0 and D1[q] <= 0.0:
+            tq = _first_root(D0[qq], P0[qq], D1[qq], P1[qq], sigma)
+            if tq > 1.0 and D1[qq] <= 0.0:
                 tq = 1.0  # the end is outside but the interpolant says not: cut at the end
             if tq < t_hit:
                 t_hit = tq
-                q_hit = q
+                q_hit = qq
         if q_hit < 0 or piece == MAX_PIECES - 1:
-            y0, y1, y2, y3 = z[0], z[1], z[2], z[3]
+            y0, y1, y2, y3 = n0, n1, n2, n3
             break
         tau = t_hit * sigma
-        if tau > 1.0e-12 * h:
-            z[0], z[1], z[2], z[3], z[4], z[5], z[6] = y0, y1, y2, y3, ut, du, 1.0
-            _taylor(K, Cr, F0, k2t, T0, im1, im2, rho, z, tau, T, Dd)
-            y0, y1, y2, y3 = z[0], z[1], z[2], z[3]
-            t = t + tau if t_hit < 1.0 else h
+        if t_hit >= 1.0:
+            y0, y1, y2, y3 = n0, n1, n2, n3
+            t = h
+        elif tau > 1.0e-12 * h:
+            if quintic:
+                tf = tau * inv_h
+                r0 = _quintic(y0, y2, a1, q0, q2, b1, h, tf)
+                r1 = _quintic(y1, y3, a2, q1, q3, b2, h, tf)
+                r2 = _quintic(y2, a1, j1, q2, b1, g1, h, tf)
+                r3 = _quintic(y3, a2, j2, q3, b2, g2, h, tf)
+                y0, y1, y2, y3 = r0, r1, r2, r3
+            else:
+                z[0], z[1], z[2], z[3], z[4], z[5], z[6] = y0, y1, y2, y3, ut, du, 1.0
+                _taylor(K, Cr, F0, k2t, T0, im1, im2, rho, z, tau)
+                y0, y1, y2, y3 = z[0], z[1], z[2], z[3]
+            t = t + tau
         # across the boundary reached
         if q_hit == 0:
             iS -= 1
