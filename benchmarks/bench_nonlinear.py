@@ -14,25 +14,28 @@ knot is crossed, in pieces, each on the quintic Hermite interpolant between its 
 regime's exact step from there; its error against ``solve_ivp`` is 4e-12 to 9e-10 of each
 output's range (tests/test_nonlinear.py).
 
-Measured (2 shared CPUs, load average 3.4-3.8: a CI run on them; the first call compiles in
-11-17 s, 0.2 s from the cache): the kernel 56-59 ms per call (median of 21) against 69-72 ms
-with Taylor series for the event steps' pieces, calls alternating in one process (paired
-median 1.23 times faster, three runs); the script's own runs, alternating with the Taylor
-version's, ``nonlinear_sims_per_s_per_core`` 3,913-4,377 against 3,501-3,639 (paired median
-1.20), ``ratio_vs_linear`` 0.285-0.312 (the linear kernel 12,500-15,400/s), 5.0 % event
-intervals; ``ratio_vs_solve_ivp`` 17,600 (solve_ivp 0.24/s at that load). The RK4 kernel (the
+Measured (2 shared CPUs, load average 3-4: other runs on them; the first call compiles in
+11-17 s, 0.2 s from the cache): the kernel 50-58 ms per call (median of 31) against 56-65 ms
+with the reductions folded, the event lanes scanned and the road gathered at every sample,
+calls alternating in one process (paired median 1.12-1.14 times faster, three runs); the
+script's own runs, alternating with that version's (six each), ``nonlinear_sims_per_s_per_core``
+2,902-4,927 (median 4,435) against 2,179-4,143 (median 3,807; the load swung during the runs),
+``ratio_vs_linear`` 0.298-0.360, 5.0 % event intervals. Earlier, at a load of 3.4-3.8:
+``ratio_vs_solve_ivp`` 17,600 (solve_ivp 0.24/s at that load). The RK4 kernel (the
 degressive damper's, :mod:`app.engine.nonlinear._kernel`): 310/s against the linear kernel's
 13,565/s at a load of 1.0 (``ratio_vs_linear=0.0228``). Below the 10,000/s of issue 23.
 
-Where the time goes (B = 256, at that load; variants of the kernel for timing only, each
-alternating with it, best of 11 calls): 127,500 event steps per call, ~22 ms of the ~58 ms
+Where the time goes, in the version compared above (B = 256, at a load of 3.4-3.8; variants
+of the kernel for timing only, each alternating with it, best of 11 calls): 127,500 event steps
+per call, ~22 ms of the ~58 ms
 (~0.17 µs each: a scalar, latency-bound chain per lane of the root search, the interpolant at
 the cut, the new regime's exact step from there, the interpolant at the interval's end and the
 boundary tests of each piece), ~4 ms the re-entry into the new regime (the knot search, the
 copy of the regime's 41 values into the lane rows, its outputs; a second re-entry per event
 adds 3.5-4 ms), the other ~34 ms the exact-step vector loop (vectorized 4-wide), the
-reductions, the road loads and the dispatch over the lanes. The root search is ~7 ms of the
-event steps (one secant step in its place takes 9-10 % off the call; 1.01 searches per
+reductions (~9 ms folded at every sample), the road loads and the dispatch over the lanes: 6-7
+ms less in this kernel (:mod:`app.engine.nonlinear._regime`'s docstring). The root search is
+~7 ms of the event steps (one secant step in its place takes 9-10 % off the call; 1.01 searches per
 event); stopping its Newton iteration at 1e-9 of its scale instead of 1e-14 gains nothing
 measurable. Every function of the kernel but its allocating wrapper is compiled without
 numba's reference counting: with it, each call of a helper increments and decrements its ~15

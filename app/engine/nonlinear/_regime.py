@@ -65,16 +65,31 @@ lane as the scalar code would), so a variant's result does not depend on the bat
 its lane nor the thread count (the driver runs disjoint chunk ranges in threads and merges the
 envelopes in batch order).
 
+Around the steps, per sample: the lanes' outputs are stored into a *time block* of
+:data:`BLOCK_T` samples, folded into the reductions when it is full (:func:`_fold_block`: per
+group of lanes one loop over the block's samples with the running maxima, minima and sums of
+squares in vector registers, the first sample of an extreme looked up only in the blocks that
+raised it; the same element operations in the same order as a fold at every sample, so the
+same bits) and into the envelopes (:func:`_envelope_block`: four samples at a time, the lanes
+in order); the event lanes are the set bits of one vector comparison of the lanes' ``_OK``
+row (:func:`_event_lanes`), none scanned when there are none; the road height is one load
+when every lane of the chunk is on the same road row at the same scale (one road for the
+batch), a gather otherwise.
+
 :func:`regime_kernel` allocates the work arrays and runs the loops in :func:`_run_chunks`; that
 and every helper are compiled without numba's reference counting (:data:`_NO_NRT`: they
 allocate nothing), so that a helper's array arguments cost no atomic increment and decrement
 per call (on the event path ~30 of them per event, about half its time); the re-entry into a
 regime is inlined and starts its knot searches from the lane's last segments. On the
-benchmark's class-E road a call of B = 256 variants over 10^4 samples takes 56-59 ms on one
-core at a load average of 3.5 (with Taylor series for the event steps' pieces: 69-72 ms; the
-two alternating in one process, paired median 1.23 times faster); ~22 ms of it are the event
-steps (~0.17 µs each; ~7 ms of that the root search) and ~4 ms the re-entry into the new
-regime (the docstring of ``benchmarks/bench_nonlinear.py`` has the profile).
+benchmark's class-E road a call of B = 256 variants over 10^4 samples takes 50-58 ms (median
+of 31) on one core at a load average of 3-4 (the reductions, the dispatch and the road at every
+sample: 56-65 ms; the two alternating in one process, paired median 1.12-1.14 times faster,
+three runs; of that the block fold 2-5 %, the event lane mask 5-6 %, the road's single load
+1-5 %); ~22 ms of it are the event steps (~0.17 µs each; ~7 ms of that the root search) and ~4
+ms the re-entry into the new regime (the docstring of ``benchmarks/bench_nonlinear.py`` has the
+profile). With the envelopes the call takes ~5 ms more (~15 ms with a lane-by-lane fold at
+every sample); with the histories ~17 ms more, the writing of the (5, B, N) array (a
+block-wise write of each lane's samples gains nothing).
 """
 
 from __future__ import annotations
@@ -83,7 +98,10 @@ import math
 from typing import Any, Final
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from app.engine.simulate import LANES
 
@@ -406,7 +424,297 @@ _R = _CUR + N_RC + N_INFO  # max, min, sum of squares of the outputs (3 N_OUT)
 _I = _R + 3 * N_OUT  # first sample of the max and min (2 N_OUT), as floats
 _CNT = _I + 2 * N_OUT  # airborne, bump, rebound, event counts (4), as floats
 _SEG = _CNT + 4  # the regime's segments of s and v (2), as floats
-N_ROWS: Final[int] = _SEG + 2
+#: Samples of a time block: the outputs of that many samples are stored (:data:`_BLK`) and
+#: then folded into the reductions.
+BLOCK_T: Final[int] = 32
+_NB = N_OUT + 1  # the quantities stored per sample: the outputs and the raw contact force
+_BLK = _SEG + 2  # the time block: quantity q of the block's sample t in row _BLK + q·BLOCK_T + t
+N_ROWS: Final[int] = _BLK + _NB * BLOCK_T
+#: Lanes of one vector of the block fold's extremes (:func:`_fold_block`): ``<8 x double>``, two
+#: AVX2 registers, so that the four running values of an output stay in registers.
+_FOLD_W = 8
+#: The outputs folded in one loop over the block's samples (three running values each).
+_FOLD_PASSES: Final[tuple[tuple[int, ...], ...]] = ((0, 1), (2, 3), (4,))
+
+
+def _lane_vectors(context: Any, builder: ir.IRBuilder, aty: Any, arr: Any, width: int) -> Any:
+    """The address of ``width`` lanes of the lane buffer ``arr`` (flat, C-contiguous float64):
+    ``at(row, lane0, t=None)`` of row ``row`` (plus the run-time ``t``) from lane ``lane0`` (a
+    constant or a run-time value), as a ``<width x double>`` pointer."""
+    i64 = ir.IntType(64)
+    vty = ir.VectorType(ir.DoubleType(), width)
+    data = context.make_array(aty)(context, builder, arr).data
+
+    def at(row: int, lane0: Any, t: Any = None) -> Any:
+        idx: Any = ir.Constant(i64, row * LANES)
+        idx = builder.add(idx, lane0 if isinstance(lane0, ir.Value) else ir.Constant(i64, lane0))
+        if t is not None:
+            idx = builder.add(idx, builder.mul(t, ir.Constant(i64, LANES)))
+        return builder.bitcast(builder.gep(data, [idx]), vty.as_pointer())
+
+    return at
+
+
+def _store_block_typer(typingctx: Any, L: Any, t: Any) -> Any:  # pragma: no cover
+    """``_store_block(L, t)``: the lanes' outputs and raw contact force (``_Y`` rows 0-4 and 8)
+    into sample ``t`` of the time block of the lane buffer ``L``, row by row as
+    ``<LANES x double>`` loads and stores."""
+    sig = types.void(L, t)
+
+    def codegen(context: Any, builder: ir.IRBuilder, signature: Any, args: Any) -> Any:
+        at = _lane_vectors(context, builder, signature.args[0], args[0], LANES)
+        tt = context.cast(builder, args[1], signature.args[1], types.intp)
+        for q, src in enumerate((*range(N_OUT), 8)):
+            v = builder.load(at(_Y + src, 0), align=8)
+            builder.store(v, at(_BLK + q * BLOCK_T, 0, tt), align=8)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+#: ``_store_block(L, t)`` in compiled code (:func:`_store_block_typer`).
+_store_block: Any = intrinsic(_store_block_typer)
+
+
+def _envelope_block_typer(  # pragma: no cover - compile time
+    typingctx: Any, L: Any, nt: Any, k0: Any, b0: Any, nv: Any, env_f: Any, env_i: Any
+) -> Any:
+    """``_envelope_block(L, nt, k0, b0, nv, env_f, env_i)``: the samples ``0 .. 4·(nt // 4) - 1``
+    of the time block of the lane buffer ``L`` (sample numbers ``k0 + t``) into the envelopes
+    ``env_f`` / ``env_i`` (2·N_OUT, N; C-contiguous) of lanes ``0 .. nv - 1`` (variants
+    ``b0 + j``). Per output and four samples at a time: the four samples' envelope values in
+    registers, the block's rows of four lanes transposed into each lane's four samples, and the
+    lanes folded one after the other as at every sample (``if y > e: e = y; i = b0 + j``, the
+    minimum alike): bitwise the results of that fold. The lanes of the last group of four past
+    ``nv`` repeat lane ``nv - 1``'s values and change nothing."""
+    sig = types.void(L, nt, k0, b0, nv, env_f, env_i)
+
+    def codegen(context: Any, builder: ir.IRBuilder, signature: Any, args: Any) -> Any:
+        assert signature.args[5].layout == "C" and signature.args[6].layout == "C"
+        i64 = ir.IntType(64)
+        i32 = ir.IntType(32)
+        vty = ir.VectorType(ir.DoubleType(), 4)
+        ity = ir.VectorType(i64, 4)
+        at = _lane_vectors(context, builder, signature.args[0], args[0], 4)
+        n_t = context.cast(builder, args[1], signature.args[1], types.intp)
+        k0 = context.cast(builder, args[2], signature.args[2], types.intp)
+        b0 = context.cast(builder, args[3], signature.args[3], types.int64)
+        nv = context.cast(builder, args[4], signature.args[4], types.intp)
+        envs = [
+            (signature.args[q], context.make_array(signature.args[q])(context, builder, args[q]))
+            for q in (5, 6)
+        ]
+        four = ir.Constant(i64, 4)
+
+        def env_at(q: int, row: int, k: Any) -> Any:
+            aty, arr = envs[q]
+            ptr = cgutils.get_item_pointer(
+                context, builder, aty, arr, [ir.Constant(i64, row), k], wraparound=False
+            )
+            return builder.bitcast(ptr, (vty if q == 0 else ity).as_pointer())
+
+        def var(init: Any) -> Any:
+            v = cgutils.alloca_once(builder, init.type)
+            builder.store(init, v)
+            return v
+
+        def shuf(a: Any, b: Any, mask: list[int]) -> Any:
+            return builder.shuffle_vector(a, b, ir.Constant(ir.VectorType(i32, 4), mask))
+
+        n_g = builder.udiv(n_t, four)
+        n_lg = builder.udiv(builder.add(nv, ir.Constant(i64, 3)), four)
+        for o in range(N_OUT):
+            with cgutils.for_range(builder, n_g) as tg:
+                t0 = builder.mul(tg.index, four)
+                k = builder.add(k0, t0)
+                ptrs = [env_at(q, r, k) for r in (o, N_OUT + o) for q in (0, 1)]
+                mx_p, ix_p, mn_p, in_p = (var(builder.load(p, align=8)) for p in ptrs)
+                with cgutils.for_range(builder, n_lg) as lg:
+                    j0 = builder.mul(lg.index, four)
+                    rows = [
+                        builder.load(at(_BLK + o * BLOCK_T + i, j0, t0), align=8) for i in range(4)
+                    ]
+                    # the 4x4 transpose: cols[j] holds lane j0 + j at the four samples
+                    a = shuf(rows[0], rows[1], [0, 4, 2, 6])
+                    b = shuf(rows[0], rows[1], [1, 5, 3, 7])
+                    c = shuf(rows[2], rows[3], [0, 4, 2, 6])
+                    d = shuf(rows[2], rows[3], [1, 5, 3, 7])
+                    cols = [shuf(a, c, [0, 1, 4, 5]), shuf(b, d, [0, 1, 4, 5]),
+                            shuf(a, c, [2, 3, 6, 7]), shuf(b, d, [2, 3, 6, 7])]  # fmt: skip
+                    for jj in range(4):
+                        y = cols[jj]
+                        lane = builder.add(b0, builder.add(j0, ir.Constant(i64, jj)))
+                        one = builder.insert_element(
+                            ir.Constant(ity, ir.Undefined), lane, ir.Constant(i32, 0)
+                        )
+                        lv = builder.shuffle_vector(
+                            one, one, ir.Constant(ir.VectorType(i32, 4), [0] * 4)
+                        )
+                        mx = builder.load(mx_p)
+                        up = builder.fcmp_ordered(">", y, mx)
+                        builder.store(builder.select(up, lv, builder.load(ix_p)), ix_p)
+                        builder.store(builder.select(up, y, mx), mx_p)
+                        mn = builder.load(mn_p)
+                        dn = builder.fcmp_ordered("<", y, mn)
+                        builder.store(builder.select(dn, lv, builder.load(in_p)), in_p)
+                        builder.store(builder.select(dn, y, mn), mn_p)
+                for p, v in zip(ptrs, (mx_p, ix_p, mn_p, in_p), strict=True):
+                    builder.store(builder.load(v), p, align=8)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+#: ``_envelope_block(L, nt, k0, b0, nv, env_f, env_i)`` in compiled code
+#: (:func:`_envelope_block_typer`).
+_envelope_block: Any = intrinsic(_envelope_block_typer)
+
+
+def _event_lanes_typer(typingctx: Any, L: Any) -> Any:  # pragma: no cover - compile time
+    """``_event_lanes(L) -> mask``: bit ``j`` set where lane ``j``'s exact step left its regime
+    (its ``_OK`` row is 0.0), from the row as one ``<LANES x double>`` comparison."""
+    sig = types.int64(L)
+
+    def codegen(context: Any, builder: ir.IRBuilder, signature: Any, args: Any) -> Any:
+        at = _lane_vectors(context, builder, signature.args[0], args[0], LANES)
+        ok = builder.load(at(_OK, 0), align=8)
+        zero = ir.Constant(ok.type, [0.0] * LANES)
+        bits = builder.bitcast(builder.fcmp_ordered("==", ok, zero), ir.IntType(LANES))
+        return builder.zext(bits, ir.IntType(64))
+
+    return sig, codegen
+
+
+#: ``_event_lanes(L)`` in compiled code (:func:`_event_lanes_typer`).
+_event_lanes: Any = intrinsic(_event_lanes_typer)
+
+
+def _lowest_bit_typer(typingctx: Any, m: Any) -> Any:  # pragma: no cover - compile time
+    """``_lowest_bit(m)``: the number of the lowest set bit of the nonzero int64 ``m``."""
+    sig = types.int64(m)
+
+    def codegen(context: Any, builder: ir.IRBuilder, signature: Any, args: Any) -> Any:
+        return builder.cttz(args[0], ir.Constant(ir.IntType(1), 1))
+
+    return sig, codegen
+
+
+#: ``_lowest_bit(m)`` in compiled code (:func:`_lowest_bit_typer`).
+_lowest_bit: Any = intrinsic(_lowest_bit_typer)
+
+
+def _fold_block_typer(typingctx: Any, L: Any, nt: Any, k0: Any) -> Any:  # pragma: no cover
+    """``_fold_block(L, nt, k0)``: fold the samples ``0 .. nt-1`` of the time block of the
+    lane buffer ``L`` (sample numbers ``k0 + t``) into every lane's reductions, per group of
+    :data:`_FOLD_W` lanes in loops over the samples with the running values in registers: the
+    maxima, minima and sums of squares of the outputs of each of :data:`_FOLD_PASSES`, then the
+    counts (airborne, in the bump stop, in the rebound stop).
+
+    The maximum's first sample is found only where the block raised the maximum (rarely, after
+    the first blocks): the first sample of the block equal to its new maximum. That is the
+    sample a fold at every sample keeps (``kf if y > m``, ``m = max(m, y)``: the value first
+    attaining the final maximum; the maximum itself is ``select(y > m, y, m)`` in the same
+    order, so a NaN is skipped and of two zeros the first is kept alike); the minimum alike.
+    The sums of squares are ``fma(y, y, s)`` sample by sample: the results are bitwise those of
+    a fold at every sample."""
+    sig = types.void(L, nt, k0)
+
+    def codegen(context: Any, builder: ir.IRBuilder, signature: Any, args: Any) -> Any:
+        f64 = ir.DoubleType()
+        i32 = ir.IntType(32)
+        vty = ir.VectorType(f64, _FOLD_W)
+        ity = ir.VectorType(ir.IntType(64), _FOLD_W)
+        at = _lane_vectors(context, builder, signature.args[0], args[0], _FOLD_W)
+        n_t = context.cast(builder, args[1], signature.args[1], types.intp)
+        kf0 = context.cast(builder, args[2], signature.args[2], types.float64)
+        zeros = ir.Constant(ir.VectorType(i32, _FOLD_W), [0] * _FOLD_W)
+        fma = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(vty, [vty] * 3), f"llvm.fma.v{_FOLD_W}f64"
+        )
+
+        def splat(x: Any) -> Any:
+            one = builder.insert_element(ir.Constant(vty, ir.Undefined), x, ir.Constant(i32, 0))
+            return builder.shuffle_vector(one, one, zeros)
+
+        def var(init: Any) -> Any:
+            v = cgutils.alloca_once(builder, init.type)
+            builder.store(init, v)
+            return v
+
+        def first_sample(row: int, lane0: int, old: Any, new: Any, op: str) -> None:
+            # where ``new`` passed ``old``: the first sample of the block equal to ``new``
+            moved = builder.fcmp_ordered(op, new, old)
+            any_moved = builder.icmp_unsigned(
+                "!=",
+                builder.bitcast(moved, ir.IntType(_FOLD_W)),
+                ir.Constant(ir.IntType(_FOLD_W), 0),
+            )
+            with builder.if_then(any_moved, likely=False):
+                idx_p = var(builder.load(at(_I + (row - _R), lane0), align=8))
+                open_p = var(moved)
+                with cgutils.for_range(builder, n_t) as loop:
+                    t = loop.index
+                    y = builder.load(at(_BLK + (row - _R) % N_OUT * BLOCK_T, lane0, t), align=8)
+                    still = builder.load(open_p)
+                    hit = builder.and_(builder.fcmp_ordered("==", y, new), still)
+                    kv = splat(builder.fadd(kf0, builder.sitofp(t, f64)))
+                    builder.store(builder.select(hit, kv, builder.load(idx_p)), idx_p)
+                    builder.store(builder.xor(still, hit), open_p)
+                builder.store(builder.load(idx_p), at(_I + (row - _R), lane0), align=8)
+
+        for lane0 in range(0, LANES, _FOLD_W):
+            for outs in _FOLD_PASSES:
+                old = {}
+                acc = {}
+                for q in outs:
+                    for row in (_R + q, _R + N_OUT + q, _R + 2 * N_OUT + q):
+                        old[row] = builder.load(at(row, lane0), align=8)
+                        acc[row] = var(old[row])
+                with cgutils.for_range(builder, n_t) as loop:
+                    t = loop.index
+                    for q in outs:
+                        y = builder.load(at(_BLK + q * BLOCK_T, lane0, t), align=8)
+                        mx_p, mn_p, sq_p = acc[_R + q], acc[_R + N_OUT + q], acc[_R + 2 * N_OUT + q]
+                        mx = builder.load(mx_p)
+                        builder.store(builder.select(builder.fcmp_ordered(">", y, mx), y, mx), mx_p)
+                        mn = builder.load(mn_p)
+                        builder.store(builder.select(builder.fcmp_ordered("<", y, mn), y, mn), mn_p)
+                        builder.store(builder.call(fma, [y, y, builder.load(sq_p)]), sq_p)
+                for row, p_ in acc.items():
+                    builder.store(builder.load(p_), at(row, lane0), align=8)
+                for q in outs:
+                    first_sample(_R + q, lane0, old[_R + q], builder.load(acc[_R + q]), ">")
+                    first_sample(
+                        _R + N_OUT + q, lane0, old[_R + N_OUT + q],
+                        builder.load(acc[_R + N_OUT + q]), "<",
+                    )  # fmt: skip
+            # the counts: the raw contact force below 0, the working space beyond each stop
+            c_p = [var(ir.Constant(ity, [0] * _FOLD_W)) for _ in range(3)]
+            bump = builder.load(at(_V + 5, lane0), align=8)
+            rebound = builder.load(at(_V + 6, lane0), align=8)
+            zero = ir.Constant(vty, [0.0] * _FOLD_W)
+            with cgutils.for_range(builder, n_t) as loop:
+                t = loop.index
+                raw = builder.load(at(_BLK + N_OUT * BLOCK_T, lane0, t), align=8)
+                ws = builder.load(at(_BLK + 2 * BLOCK_T, lane0, t), align=8)
+                hits = (
+                    builder.fcmp_ordered("<", raw, zero),
+                    builder.fcmp_ordered("<", ws, bump),
+                    builder.fcmp_ordered(">", ws, rebound),
+                )
+                for c, hit in zip(c_p, hits, strict=True):
+                    builder.store(builder.sub(builder.load(c), builder.sext(hit, ity)), c)
+            for q in range(3):
+                row = at(_CNT + q, lane0)
+                n = builder.sitofp(builder.load(c_p[q]), vty)
+                builder.store(builder.fadd(builder.load(row, align=8), n), row, align=8)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+#: ``_fold_block(L, nt, k0)`` in compiled code (:func:`_fold_block_typer`).
+_fold_block: Any = intrinsic(_fold_block_typer)
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always", **_NO_NRT)
@@ -551,29 +859,6 @@ def _lane_step(L, nw, inv_h, h3):  # type: ignore[no-untyped-def]  # pragma: no 
         L[(_X + 1) * W + j] = n1 if ok else x1
         L[(_X + 2) * W + j] = n2 if ok else x2
         L[(_X + 3) * W + j] = n3 if ok else x3
-
-
-@njit(cache=True, nogil=True, fastmath=_FASTMATH, **_NO_NRT)
-def _lane_reduce(L, nw, k):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Fold every lane's outputs at sample ``k`` into its extremes, first indices, sums of
-    squares and counts (loops as :func:`_lane_step`'s)."""
-    W = LANES
-    kf = float(k)
-    for q in range(N_OUT):
-        for j in range(nw):
-            y = L[(_Y + q) * W + j]
-            m = L[(_R + q) * W + j]
-            L[(_I + q) * W + j] = kf if y > m else L[(_I + q) * W + j]
-            L[(_R + q) * W + j] = max(m, y)
-            m = L[(_R + N_OUT + q) * W + j]
-            L[(_I + N_OUT + q) * W + j] = kf if y < m else L[(_I + N_OUT + q) * W + j]
-            L[(_R + N_OUT + q) * W + j] = min(m, y)
-            L[(_R + 2 * N_OUT + q) * W + j] += y * y
-    for j in range(nw):
-        L[_CNT * W + j] += 1.0 if L[(_Y + 8) * W + j] < 0.0 else 0.0
-        s = L[(_Y + 2) * W + j]
-        L[(_CNT + 1) * W + j] += 1.0 if s < L[(_V + 5) * W + j] else 0.0
-        L[(_CNT + 2) * W + j] += 1.0 if s > L[(_V + 6) * W + j] else 0.0
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH)
@@ -722,41 +1007,63 @@ def _run_chunks(  # type: ignore[no-untyped-def]
             L[(_SEG + 1) * W + j] = 0.0
             _enter(j, b, u0, u0, 0.0, 0.0, u0, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral,
                    h, RC, have, L, E, E2, z, T, Dd)  # fmt: skip
+        # the lanes on one road row at one scale (one road for all variants): one load per sample
+        one_road = True
+        for j in range(W):
+            sj = scale[bs[j]]
+            one_road &= row[bs[j]] == row[b0] and sj == scale[b0]
+            one_road &= math.copysign(1.0, sj) == math.copysign(1.0, scale[b0])
+        k0 = 0
         for k in range(N):
-            _lane_reduce(L, nw, k)
+            # the sample's outputs into the time block, folded when it is full or the last
+            t = k - k0
+            _store_block(L, t)
+            if t == BLOCK_T - 1 or k == N - 1:
+                _fold_block(L, t + 1, k0)
+                if do_env:
+                    # four samples at a time, the rest (of the last block) sample by sample
+                    _envelope_block(L, t + 1, k0, b0, nv, env_f, env_i)
+                    for tt in range((t + 1) // 4 * 4, t + 1):
+                        for o in range(N_OUT):
+                            for j in range(nv):
+                                y = L[(_BLK + o * BLOCK_T + tt) * W + j]
+                                if y > env_f[o, k0 + tt]:
+                                    env_f[o, k0 + tt] = y
+                                    env_i[o, k0 + tt] = b0 + j
+                                if y < env_f[N_OUT + o, k0 + tt]:
+                                    env_f[N_OUT + o, k0 + tt] = y
+                                    env_i[N_OUT + o, k0 + tt] = b0 + j
+                k0 = k + 1
             if do_hist:
                 for o in range(N_OUT + 1):
                     sl = hist_slot[o]
                     if sl >= 0:
                         for j in range(nv):
                             hist[sl, b0 + j, k] = L[(_Y + o) * W + j]
-            if do_env:
-                for o in range(N_OUT):
-                    for j in range(nv):
-                        y = L[(_Y + o) * W + j]
-                        if y > env_f[o, k]:
-                            env_f[o, k] = y
-                            env_i[o, k] = b0 + j
-                        if y < env_f[N_OUT + o, k]:
-                            env_f[N_OUT + o, k] = y
-                            env_i[N_OUT + o, k] = b0 + j
             if k == N - 1:
                 break
-            for j in range(W):
-                L[_U1 * W + j] = scale[bs[j]] * road[row[bs[j]], k + 1]
+            if one_road:
+                u1 = scale[b0] * road[row[b0], k + 1]
+                for j in range(W):
+                    L[_U1 * W + j] = u1
+            else:
+                for j in range(W):
+                    L[_U1 * W + j] = scale[bs[j]] * road[row[bs[j]], k + 1]
             _lane_step(L, nw, inv_h, h3)
-            for j in range(W):
-                if L[_OK * W + j] == 0.0:
-                    b = bs[j]
-                    L[(_CNT + 3) * W + j] += 1.0
-                    x0, x1, x2, x3, iS, iD = _event_step(
-                        j, b, L, h, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, RC, have,
-                        E, E2, z, T, Dd, D0, P0, D1, P1,
-                    )  # fmt: skip
-                    L[_SEG * W + j] = float(iS)
-                    L[(_SEG + 1) * W + j] = float(iD)
-                    _enter(j, b, x0, x1, x2, x3, L[_U1 * W + j], nT, nD, var, sk, sK, sF, dk,
-                           dC, dF, unilateral, h, RC, have, L, E, E2, z, T, Dd)  # fmt: skip
+            ev = _event_lanes(L)
+            while ev != 0:
+                j = _lowest_bit(ev)
+                ev &= ev - 1
+                b = bs[j]
+                L[(_CNT + 3) * W + j] += 1.0
+                x0, x1, x2, x3, iS, iD = _event_step(
+                    j, b, L, h, nT, nD, var, sk, sK, sF, dk, dC, dF, unilateral, RC, have,
+                    E, E2, z, T, Dd, D0, P0, D1, P1,
+                )  # fmt: skip
+                L[_SEG * W + j] = float(iS)
+                L[(_SEG + 1) * W + j] = float(iD)
+                _enter(j, b, x0, x1, x2, x3, L[_U1 * W + j], nT, nD, var, sk, sK, sF, dk,
+                       dC, dF, unilateral, h, RC, have, L, E, E2, z, T, Dd)  # fmt: skip
             for j in range(W):
                 L[_U0 * W + j] = L[_U1 * W + j]
         for j in range(nv):
