@@ -94,9 +94,15 @@ def test_cuts_are_nested_and_membership_agrees(v: list[float], alphas: list[floa
     cuts = z.cuts(alphas)
     assert np.all(cuts[:, 0] <= cuts[:, 1])
     assert np.all(np.diff(cuts[:, 0]) >= 0) and np.all(np.diff(cuts[:, 1]) <= 0)
+    # rounding the cut's ends (a few ulps of the values) moves the membership by that over the
+    # flank's width: up to 1 on a flank an ulp wide (0, 0, 999999.9999999999, 1e6 at α = 0.5)
+    ulps = 4.0 * float(np.spacing(max(abs(x) for x in v)))
+    tol_lo = 1e-6 + (ulps / (v[1] - v[0]) if v[1] > v[0] else 0.0)
+    tol_hi = 1e-6 + (ulps / (v[3] - v[2]) if v[3] > v[2] else 0.0)
     for a, (lo, hi) in zip(alphas, cuts, strict=True):
         # The membership at a cut's ends is at least α (up to rounding).
-        assert z.membership([lo, hi]).min() >= a - 1e-6
+        mu_lo, mu_hi = z.membership([lo, hi])
+        assert mu_lo >= a - tol_lo and mu_hi >= a - tol_hi
     table = CutsTable.from_fuzzy(z, alphas)
     for a in alphas:
         np.testing.assert_allclose(table.cut(a), z.cut(a), rtol=1e-9, atol=1e-9)
