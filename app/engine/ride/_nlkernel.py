@@ -343,6 +343,59 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
     ``counts`` (B, 3·nc) the samples airborne / on the bump stop / on the rebound stop per
     corner, envelopes ``env_f``/``env_i`` (n_parts, 2·ny, N) reduced into part 0, histories
     ``hist`` (n_hist, B, N) at ``hist_slot`` (ny,) (-1: none)."""
+    for p in prange(n_parts):
+        _ride_part(
+            p, P, lay, kn, nk, deg, wd, sp, dims, out_kind, out_idx, rows, scale, road, dt,
+            theta, n_parts, do_env, do_hist, hist_slot, red_f, red_i, counts, env_f, env_i,
+            hist,
+        )  # fmt: skip
+    ny = out_kind.shape[0]
+    N = road.shape[1]
+    if do_env:
+        for p in range(1, n_parts):
+            for q in range(ny):
+                for k in range(N):
+                    if env_f[p, q, k] > env_f[0, q, k]:
+                        env_f[0, q, k] = env_f[p, q, k]
+                        env_i[0, q, k] = env_i[p, q, k]
+                    if env_f[p, ny + q, k] < env_f[0, ny + q, k]:
+                        env_f[0, ny + q, k] = env_f[p, ny + q, k]
+                        env_i[0, ny + q, k] = env_i[p, ny + q, k]
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _ride_part(  # type: ignore[no-untyped-def]
+    p,
+    P,
+    lay,
+    kn,
+    nk,
+    deg,
+    wd,
+    sp,
+    dims,
+    out_kind,
+    out_idx,
+    rows,
+    scale,
+    road,
+    dt,
+    theta,
+    n_parts,
+    do_env,
+    do_hist,
+    hist_slot,
+    red_f,
+    red_i,
+    counts,
+    env_f,
+    env_i,
+    hist,
+):  # pragma: no cover - compiled
+    """Part ``p`` of ``n_parts`` of :func:`ride_nonlinear_kernel`'s batch: its chunks of lanes
+    and its envelopes ``env_f[p]`` / ``env_i[p]``. A function of its own, called from the
+    kernel's parallel loop, so that numba's parallel passes see one call rather than this
+    body (their copy propagation over it took most of the compile)."""
     W = LANES
     n, nc = dims[0], dims[1]
     n2 = 2 * n
@@ -366,457 +419,440 @@ def ride_nonlinear_kernel(  # type: ignore[no-untyped-def]
     any_nl_damper = False
     for c in range(nc):
         any_nl_damper = any_nl_damper or nk[c, 0] > 0 or deg[c] != 0
-    for p in prange(n_parts):
-        c_lo = (p * n_chunks) // n_parts
-        c_hi = ((p + 1) * n_chunks) // n_parts
-        if do_env:
-            for q in range(ny):
-                for k in range(N):
-                    env_f[p, q, k] = -np.inf
-                    env_f[p, ny + q, k] = np.inf
-                    env_i[p, q, k] = -1
-                    env_i[p, ny + q, k] = -1
-        cf = np.empty((NP, W))
-        KN = np.empty((nc, 6, K, W))
-        rw = np.empty((nc, W), dtype=np.intp)
-        sc = np.empty((nc, W))
-        U0 = np.empty((nc, W))
-        U1 = np.empty((nc, W))
-        X = np.empty((n2, W))
-        X0 = np.empty((n2, W))
-        XS = np.empty((n2, W))
-        D1 = np.empty((n2, W))
-        D2 = np.empty((n2, W))
-        D3 = np.empty((n2, W))
-        D4 = np.empty((n2, W))
-        S = np.empty((nc, W))
-        V = np.empty((nc, W))
-        TF = np.empty((nc, W))
-        F = np.empty((nc, W))
-        G = np.empty((n, W))
-        T = np.zeros(W)
-        TS = np.empty(W)
-        H = np.empty(W)
-        HH = np.empty(W)
-        REM = np.empty(W)
-        TAU = np.empty(W)
-        NS = np.empty(W, dtype=np.int64)
-        Y = np.empty((ny, W))
-        R = np.empty((3 * ny, W))
-        I = np.empty((2 * ny, W), dtype=np.int64)  # noqa: E741
-        CNT = np.empty((3 * nc, W), dtype=np.int64)
-        # the regime steps: per lane and regime the exact step's coefficients (computed on
-        # the regime's first use in the chunk), the lanes' modes, regimes, start values
-        RC = np.empty((W, NR, NCOEF))
-        DONE = np.zeros((W, NR), dtype=np.int64)
-        AA = np.empty((na, na))
-        AE = np.empty((na, na))
-        AT = np.empty((na, na))
-        AE2 = np.empty((na, na))
-        MODE = np.zeros(W, dtype=np.int64)
-        RG = np.zeros(W, dtype=np.int64)
-        EL = np.zeros(W, dtype=np.int64)
-        RGOK = np.zeros(W, dtype=np.int64)
-        V0 = np.empty((nc, W))
-        QD = np.empty(n)
-        A0 = np.empty((nc, W))
-        for ch in range(c_lo, c_hi):
-            b0 = ch * W
-            nv = min(W, B - b0)
-            for j in range(W):
-                b = b0 + min(j, nv - 1)
-                for q in range(NP):
-                    cf[q, j] = P[b, q]
-                for c in range(nc):
-                    for r in range(6):
-                        for i in range(K):
-                            KN[c, r, i, j] = kn[b, c, r, i]
-                    rw[c, j] = rows[b, c]
-                    sc[c, j] = scale[b, c]
-                    U0[c, j] = sc[c, j] * road[rw[c, j], 0]
-                # at rest in the linear model's equilibrium on the inputs at t = 0
-                for i in range(n):
-                    x = 0.0
-                    for c in range(nc):
-                        x += cf[oX0 + i * nc + c, j] * U0[c, j]
-                    X[i, j] = x
-                    X[n + i, j] = 0.0
-                for q in range(ny):
-                    R[q, j] = -np.inf
-                    R[ny + q, j] = np.inf
-                    R[2 * ny + q, j] = 0.0
-                for q in range(2 * ny):
-                    I[q, j] = 0
-                for q in range(3 * nc):
-                    CNT[q, j] = 0
-                for r in range(NR):
-                    DONE[j, r] = 0
-                # whether the lane's dampers are linear on either side of v = 0 (linear or
-                # bilinear: a regime step applies)
-                okl = 1
-                for c in range(nc):
-                    knot0 = nk[c, 0] == 0 or KN[c, 0, 0, j] == 0.0
-                    if deg[c] != 0 or nk[c, 0] > 1 or cf[lay[L_DA] + c, j] != 0.0 or not knot0:
-                        okl = 0
-                RGOK[j] = okl
+    c_lo = (p * n_chunks) // n_parts
+    c_hi = ((p + 1) * n_chunks) // n_parts
+    if do_env:
+        for q in range(ny):
             for k in range(N):
-                kn1 = min(k + 1, N - 1)
+                env_f[p, q, k] = -np.inf
+                env_f[p, ny + q, k] = np.inf
+                env_i[p, q, k] = -1
+                env_i[p, ny + q, k] = -1
+    cf = np.empty((NP, W))
+    KN = np.empty((nc, 6, K, W))
+    rw = np.empty((nc, W), dtype=np.intp)
+    sc = np.empty((nc, W))
+    U0 = np.empty((nc, W))
+    U1 = np.empty((nc, W))
+    X = np.empty((n2, W))
+    X0 = np.empty((n2, W))
+    XS = np.empty((n2, W))
+    D1 = np.empty((n2, W))
+    D2 = np.empty((n2, W))
+    D3 = np.empty((n2, W))
+    D4 = np.empty((n2, W))
+    S = np.empty((nc, W))
+    V = np.empty((nc, W))
+    TF = np.empty((nc, W))
+    F = np.empty((nc, W))
+    G = np.empty((n, W))
+    T = np.zeros(W)
+    TS = np.empty(W)
+    H = np.empty(W)
+    HH = np.empty(W)
+    REM = np.empty(W)
+    TAU = np.empty(W)
+    NS = np.empty(W, dtype=np.int64)
+    Y = np.empty((ny, W))
+    R = np.empty((3 * ny, W))
+    I = np.empty((2 * ny, W), dtype=np.int64)  # noqa: E741
+    CNT = np.empty((3 * nc, W), dtype=np.int64)
+    # the regime steps: per lane and regime the exact step's coefficients (computed on
+    # the regime's first use in the chunk), the lanes' modes, regimes, start values
+    RC = np.empty((W, NR, NCOEF))
+    DONE = np.zeros((W, NR), dtype=np.int64)
+    AA = np.empty((na, na))
+    AE = np.empty((na, na))
+    AT = np.empty((na, na))
+    AE2 = np.empty((na, na))
+    MODE = np.zeros(W, dtype=np.int64)
+    RG = np.zeros(W, dtype=np.int64)
+    EL = np.zeros(W, dtype=np.int64)
+    RGOK = np.zeros(W, dtype=np.int64)
+    V0 = np.empty((nc, W))
+    QD = np.empty(n)
+    A0 = np.empty((nc, W))
+    for ch in range(c_lo, c_hi):
+        b0 = ch * W
+        nv = min(W, B - b0)
+        for j in range(W):
+            b = b0 + min(j, nv - 1)
+            for q in range(NP):
+                cf[q, j] = P[b, q]
+            for c in range(nc):
+                for r in range(6):
+                    for i in range(K):
+                        KN[c, r, i, j] = kn[b, c, r, i]
+                rw[c, j] = rows[b, c]
+                sc[c, j] = scale[b, c]
+                U0[c, j] = sc[c, j] * road[rw[c, j], 0]
+            # at rest in the linear model's equilibrium on the inputs at t = 0
+            for i in range(n):
+                x = 0.0
                 for c in range(nc):
-                    for j in range(W):
-                        U1[c, j] = sc[c, j] * road[rw[c, j], kn1]
+                    x += cf[oX0 + i * nc + c, j] * U0[c, j]
+                X[i, j] = x
+                X[n + i, j] = 0.0
+            for q in range(ny):
+                R[q, j] = -np.inf
+                R[ny + q, j] = np.inf
+                R[2 * ny + q, j] = 0.0
+            for q in range(2 * ny):
+                I[q, j] = 0
+            for q in range(3 * nc):
+                CNT[q, j] = 0
+            for r in range(NR):
+                DONE[j, r] = 0
+            # whether the lane's dampers are linear on either side of v = 0 (linear or
+            # bilinear: a regime step applies)
+            okl = 1
+            for c in range(nc):
+                knot0 = nk[c, 0] == 0 or KN[c, 0, 0, j] == 0.0
+                if deg[c] != 0 or nk[c, 0] > 1 or cf[lay[L_DA] + c, j] != 0.0 or not knot0:
+                    okl = 0
+            RGOK[j] = okl
+        for k in range(N):
+            kn1 = min(k + 1, N - 1)
+            for c in range(nc):
                 for j in range(W):
-                    T[j] = 0.0
-                # whether any lane may touch a stop within the interval (with a margin)
-                any_stop = False
-                for c in range(nc):
-                    for j in range(W):
-                        s = 0.0
-                        v = 0.0
-                        for tq in range(sp[ows + c * (n + 1)]):
-                            m = sp[ows + c * (n + 1) + 1 + tq]
-                            w = cf[oWS + c * n + m, j]
-                            s += w * X[m, j]
-                            v += w * X[n + m, j]
-                        mg = dt * (2.0 * abs(v) + dt * 1.0e3)
-                        nb = nk[c, 1] > 0 and -s - KN[c, 2, 0, j] + mg > 0.0
-                        nr = nk[c, 2] > 0 and s - KN[c, 4, 0, j] + mg > 0.0
-                        any_stop = any_stop or nb or nr
-                _deriv(
-                    cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, X, U0, U1, T, inv_dt, D1, S, V,
-                    TF, F, G,
-                )  # fmt: skip
-                k64 = np.int64(k)
+                    U1[c, j] = sc[c, j] * road[rw[c, j], kn1]
+            for j in range(W):
+                T[j] = 0.0
+            # whether any lane may touch a stop within the interval (with a margin)
+            any_stop = False
+            for c in range(nc):
+                for j in range(W):
+                    s = 0.0
+                    v = 0.0
+                    for tq in range(sp[ows + c * (n + 1)]):
+                        m = sp[ows + c * (n + 1) + 1 + tq]
+                        w = cf[oWS + c * n + m, j]
+                        s += w * X[m, j]
+                        v += w * X[n + m, j]
+                    mg = dt * (2.0 * abs(v) + dt * 1.0e3)
+                    nb = nk[c, 1] > 0 and -s - KN[c, 2, 0, j] + mg > 0.0
+                    nr = nk[c, 2] > 0 and s - KN[c, 4, 0, j] + mg > 0.0
+                    any_stop = any_stop or nb or nr
+            _deriv(
+                cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, X, U0, U1, T, inv_dt, D1, S, V,
+                TF, F, G,
+            )  # fmt: skip
+            k64 = np.int64(k)
+            for q in range(ny):
+                kind = out_kind[q]
+                ix = out_idx[q]
+                for j in range(W):
+                    if kind == K_ACC:
+                        y = D1[n + ix, j]
+                    elif kind == K_TIRE:
+                        y = TF[ix, j]
+                    elif kind == K_WS:
+                        y = S[ix, j]
+                    elif kind == K_RH:
+                        y = X[wd[ix], j] - U0[ix, j]
+                    elif kind == K_RATE:
+                        y = V[ix, j]
+                    else:
+                        y = cf[oW + ix, j] + TF[ix, j]
+                    Y[q, j] = y
+                    m = R[q, j]
+                    I[q, j] = k64 if y > m else I[q, j]
+                    R[q, j] = max(m, y)
+                    m = R[ny + q, j]
+                    I[ny + q, j] = k64 if y < m else I[ny + q, j]
+                    R[ny + q, j] = min(m, y)
+                    yd = TF[ix, j] if kind == K_CONTACT else y
+                    R[2 * ny + q, j] += yd * yd
+            for c in range(nc):
+                for j in range(W):
+                    raw = cf[oW + c, j] + cf[oK2 + c, j] * (U0[c, j] - X[wd[c], j])
+                    CNT[c, j] += 1 if raw < 0.0 else 0
+                    CNT[nc + c, j] += 1 if (nk[c, 1] > 0 and -S[c, j] > KN[c, 2, 0, j]) else 0
+                    CNT[2 * nc + c, j] += 1 if (nk[c, 2] > 0 and S[c, j] > KN[c, 4, 0, j]) else 0
+            if do_hist:
                 for q in range(ny):
-                    kind = out_kind[q]
-                    ix = out_idx[q]
-                    for j in range(W):
-                        if kind == K_ACC:
-                            y = D1[n + ix, j]
-                        elif kind == K_TIRE:
-                            y = TF[ix, j]
-                        elif kind == K_WS:
-                            y = S[ix, j]
-                        elif kind == K_RH:
-                            y = X[wd[ix], j] - U0[ix, j]
-                        elif kind == K_RATE:
-                            y = V[ix, j]
-                        else:
-                            y = cf[oW + ix, j] + TF[ix, j]
-                        Y[q, j] = y
-                        m = R[q, j]
-                        I[q, j] = k64 if y > m else I[q, j]
-                        R[q, j] = max(m, y)
-                        m = R[ny + q, j]
-                        I[ny + q, j] = k64 if y < m else I[ny + q, j]
-                        R[ny + q, j] = min(m, y)
-                        yd = TF[ix, j] if kind == K_CONTACT else y
-                        R[2 * ny + q, j] += yd * yd
+                    sl = hist_slot[q]
+                    if sl >= 0:
+                        for j in range(nv):
+                            hist[sl, b0 + j, k] = Y[q, j]
+            if do_env:
+                for q in range(ny):
+                    for j in range(nv):
+                        y = Y[q, j]
+                        if y > env_f[p, q, k]:
+                            env_f[p, q, k] = y
+                            env_i[p, q, k] = b0 + j
+                        if y < env_f[p, ny + q, k]:
+                            env_f[p, ny + q, k] = y
+                            env_i[p, ny + q, k] = b0 + j
+            if k == N - 1:
+                break
+            # substep counts: 0 = the exact linear step
+            n_max = 0
+            for j in range(W):
+                kst_max = 0.0
+                near = False
+                lift = False
+                for c in range(nc):
+                    s = S[c, j]
+                    v = V[c, j]
+                    arel = 0.0
+                    for tq in range(sp[ows + c * (n + 1)]):
+                        m = sp[ows + c * (n + 1) + 1 + tq]
+                        arel += cf[oWS + c * n + m, j] * D1[n + m, j]
+                    mg = dt * (2.0 * abs(v) + dt * (2.0 * abs(arel) + 100.0))
+                    kst = 0.0
+                    if any_stop:
+                        for i in range(nk[c, 1]):
+                            hit = -s - KN[c, 2, i, j] + mg > 0.0
+                            kst += KN[c, 3, i, j] if hit else 0.0
+                            near = near or hit
+                        for i in range(nk[c, 2]):
+                            hit = s - KN[c, 4, i, j] + mg > 0.0
+                            kst += KN[c, 5, i, j] if hit else 0.0
+                            near = near or hit
+                    kst_max = max(kst_max, kst * cf[lay[L_IMS] + c, j])
+                    # the tire's gap to lift-off and its rate
+                    zw = wd[c]
+                    du = (U1[c, j] - U0[c, j]) * inv_dt
+                    raw = cf[oW + c, j] + cf[oK2 + c, j] * (U0[c, j] - X[zw, j])
+                    rate = abs(du - X[n + zw, j])
+                    mt = (
+                        cf[oK2 + c, j] * dt * (2.0 * rate + dt * (2.0 * abs(D1[n + zw, j]) + 100.0))
+                    )
+                    lift = lift or (cf[oUNI + c, j] != 0.0 and raw - mt <= 0.0)
+                linear = cf[lay[L_LIN], j] != 0.0 and not near and not lift
+                EL[j] = 1 if (not near and not lift) else 0
+                lam = cf[lay[L_LAM], j] + np.sqrt(kst_max)
+                ns = min(MAX_SUBSTEPS, max(1, int(np.ceil(dt * lam / theta))))
+                ns = 0 if linear else ns
+                NS[j] = ns
+                n_max = max(n_max, ns)
+                for q in range(n2):
+                    X0[q, j] = X[q, j]
+            # the regime step: the lanes with a bilinear damper, no stop or lift-off in
+            # reach, take the exact step of the regime of their dampers' velocities' signs
+            # at the start; kept if every such velocity's cubic Hermite interpolant keeps
+            # its sign (the Bézier test of :mod:`app.engine.nonlinear._regime`), the end
+            # off the stops and on the road; else the RK4 substeps
+            n_reg = 0
+            for j in range(W):
+                m_ = 1 if (NS[j] > 0 and EL[j] != 0 and RGOK[j] != 0) else 0
+                MODE[j] = m_
+                n_reg += m_
+            if n_reg > 0:
                 for c in range(nc):
                     for j in range(W):
-                        raw = cf[oW + c, j] + cf[oK2 + c, j] * (U0[c, j] - X[wd[c], j])
-                        CNT[c, j] += 1 if raw < 0.0 else 0
-                        CNT[nc + c, j] += 1 if (nk[c, 1] > 0 and -S[c, j] > KN[c, 2, 0, j]) else 0
-                        CNT[2 * nc + c, j] += (
-                            1 if (nk[c, 2] > 0 and S[c, j] > KN[c, 4, 0, j]) else 0
-                        )
-                if do_hist:
-                    for q in range(ny):
-                        sl = hist_slot[q]
-                        if sl >= 0:
-                            for j in range(nv):
-                                hist[sl, b0 + j, k] = Y[q, j]
-                if do_env:
-                    for q in range(ny):
-                        for j in range(nv):
-                            y = Y[q, j]
-                            if y > env_f[p, q, k]:
-                                env_f[p, q, k] = y
-                                env_i[p, q, k] = b0 + j
-                            if y < env_f[p, ny + q, k]:
-                                env_f[p, ny + q, k] = y
-                                env_i[p, ny + q, k] = b0 + j
-                if k == N - 1:
-                    break
-                # substep counts: 0 = the exact linear step
-                n_max = 0
-                for j in range(W):
-                    kst_max = 0.0
-                    near = False
-                    lift = False
-                    for c in range(nc):
-                        s = S[c, j]
-                        v = V[c, j]
-                        arel = 0.0
+                        a = 0.0
                         for tq in range(sp[ows + c * (n + 1)]):
                             m = sp[ows + c * (n + 1) + 1 + tq]
-                            arel += cf[oWS + c * n + m, j] * D1[n + m, j]
-                        mg = dt * (2.0 * abs(v) + dt * (2.0 * abs(arel) + 100.0))
-                        kst = 0.0
-                        if any_stop:
-                            for i in range(nk[c, 1]):
-                                hit = -s - KN[c, 2, i, j] + mg > 0.0
-                                kst += KN[c, 3, i, j] if hit else 0.0
-                                near = near or hit
-                            for i in range(nk[c, 2]):
-                                hit = s - KN[c, 4, i, j] + mg > 0.0
-                                kst += KN[c, 5, i, j] if hit else 0.0
-                                near = near or hit
-                        kst_max = max(kst_max, kst * cf[lay[L_IMS] + c, j])
-                        # the tire's gap to lift-off and its rate
-                        zw = wd[c]
-                        du = (U1[c, j] - U0[c, j]) * inv_dt
-                        raw = cf[oW + c, j] + cf[oK2 + c, j] * (U0[c, j] - X[zw, j])
-                        rate = abs(du - X[n + zw, j])
-                        mt = (
-                            cf[oK2 + c, j]
-                            * dt
-                            * (2.0 * rate + dt * (2.0 * abs(D1[n + zw, j]) + 100.0))
-                        )
-                        lift = lift or (cf[oUNI + c, j] != 0.0 and raw - mt <= 0.0)
-                    linear = cf[lay[L_LIN], j] != 0.0 and not near and not lift
-                    EL[j] = 1 if (not near and not lift) else 0
-                    lam = cf[lay[L_LAM], j] + np.sqrt(kst_max)
-                    ns = min(MAX_SUBSTEPS, max(1, int(np.ceil(dt * lam / theta))))
-                    ns = 0 if linear else ns
-                    NS[j] = ns
-                    n_max = max(n_max, ns)
-                    for q in range(n2):
-                        X0[q, j] = X[q, j]
-                # the regime step: the lanes with a bilinear damper, no stop or lift-off in
-                # reach, take the exact step of the regime of their dampers' velocities' signs
-                # at the start; kept if every such velocity's cubic Hermite interpolant keeps
-                # its sign (the Bézier test of :mod:`app.engine.nonlinear._regime`), the end
-                # off the stops and on the road; else the RK4 substeps
-                n_reg = 0
+                            a += cf[oWS + c * n + m, j] * D1[n + m, j]
+                        V0[c, j] = V[c, j]
+                        A0[c, j] = a
                 for j in range(W):
-                    m_ = 1 if (NS[j] > 0 and EL[j] != 0 and RGOK[j] != 0) else 0
-                    MODE[j] = m_
-                    n_reg += m_
-                if n_reg > 0:
-                    for c in range(nc):
-                        for j in range(W):
-                            a = 0.0
-                            for tq in range(sp[ows + c * (n + 1)]):
-                                m = sp[ows + c * (n + 1) + 1 + tq]
-                                a += cf[oWS + c * n + m, j] * D1[n + m, j]
-                            V0[c, j] = V[c, j]
-                            A0[c, j] = a
-                    for j in range(W):
-                        if MODE[j] != 0:
-                            rr = 0
-                            for c in range(nc):
-                                if nk[c, 0] > 0 and V0[c, j] > 0.0:
-                                    rr += 1 << c
-                            RG[j] = rr
-                            if DONE[j, rr] == 0:
-                                regime_coef(
-                                    cf, lay, KN, nk, wd, n, nc, j, rr, dt, RC[j, rr], AA, AE, AT,
-                                    AE2,
-                                )  # fmt: skip
-                                DONE[j, rr] = 1
-                            for q in range(n2):
-                                x = 0.0
-                                for m in range(n2):
-                                    x += RC[j, rr, q * n2 + m] * X0[m, j]
-                                for c in range(nc):
-                                    x += (
-                                        RC[j, rr, o_g0 + q * nc + c] * U0[c, j]
-                                        + RC[j, rr, o_g1 + q * nc + c] * U1[c, j]
-                                    )
-                                X[q, j] = x
-                    h3 = dt / 3.0
-                    for j in range(W):
-                        if MODE[j] != 0:
-                            # the end's accelerations in the regime (its rows of A)
-                            rr = RG[j]
-                            for i2 in range(n):
-                                x = 0.0
-                                for m in range(n2):
-                                    x += RC[j, rr, o_a + i2 * (n2 + nc) + m] * X[m, j]
-                                for c in range(nc):
-                                    x += RC[j, rr, o_a + i2 * (n2 + nc) + n2 + c] * U1[c, j]
-                                QD[i2] = x
-                            hr = dt * cf[lay[L_LAM], j]
-                            mu = dt * hr * hr * hr / 24.0
-                            ok = True
-                            for c in range(nc):
-                                s1 = 0.0
-                                v1 = 0.0
-                                a1 = 0.0
-                                for tq in range(sp[ows + c * (n + 1)]):
-                                    m = sp[ows + c * (n + 1) + 1 + tq]
-                                    w = cf[oWS + c * n + m, j]
-                                    s1 += w * X[m, j]
-                                    v1 += w * X[n + m, j]
-                                    a1 += w * QD[m]
-                                # on the road and off the stops at the end
-                                raw = cf[oW + c, j] + cf[oK2 + c, j] * (U1[c, j] - X[wd[c], j])
-                                ok = ok and (cf[oUNI + c, j] == 0.0 or raw > 0.0)
-                                if nk[c, 1] > 0:
-                                    ok = ok and -s1 < KN[c, 2, 0, j]
-                                if nk[c, 2] > 0:
-                                    ok = ok and s1 < KN[c, 4, 0, j]
-                                if nk[c, 0] > 0:
-                                    sg = 1.0 if V0[c, j] > 0.0 else -1.0
-                                    v0 = sg * V0[c, j]
-                                    v1 = sg * v1
-                                    a0 = sg * A0[c, j]
-                                    a1 = sg * a1
-                                    ma = mu * (abs(a0) + abs(a1))
-                                    ok = (
-                                        ok and v0 > 0.0 and v1 > 0.0
-                                        and v0 + h3 * a0 > ma and v1 - h3 * a1 > ma
-                                    )  # fmt: skip
-                            if ok:
-                                NS[j] = 0
-                            else:
-                                MODE[j] = 0
-                                for q in range(n2):
-                                    X[q, j] = X0[q, j]
-                    n_max = 0
-                    for j in range(W):
-                        n_max = max(n_max, NS[j])
-                for i in range(n_max):
-                    for j in range(W):
-                        ns = NS[j]
-                        H[j] = dt / ns if i < ns else 0.0
-                    if i > 0:
-                        _deriv(
-                            cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, X, U0, U1, T, inv_dt, D1,
-                            S, V, TF, F, G,
-                        )  # fmt: skip
-                    # up to three RK4 steps per substep, each ending at the first predicted
-                    # kink in what remains of it (the quadratic or linear extrapolation of each
-                    # switching function, :func:`_crossing2`): without a kink in the first
-                    # search, halves; the third step takes what is left
-                    for j in range(W):
-                        REM[j] = H[j]
-                    for split in range(3):
-                        if split > 0:
-                            _deriv(
-                                cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, X, U0, U1, T, inv_dt,
-                                D1, S, V, TF, F, G,
-                            )  # fmt: skip
-                        for j in range(W):
-                            TAU[j] = _FAR
-                        if any_nl_damper:
-                            for c in range(nc):
-                                for j in range(W):
-                                    g1 = 0.0
-                                    for tq in range(sp[ows + c * (n + 1)]):
-                                        m = sp[ows + c * (n + 1) + 1 + tq]
-                                        g1 += cf[oWS + c * n + m, j] * D1[n + m, j]
-                                    for i2 in range(nk[c, 0]):
-                                        _crossing(TAU, V[c, j] - KN[c, 0, i2, j], g1, j)
-                                    if deg[c] != 0:
-                                        _crossing(TAU, V[c, j], g1, j)
+                    if MODE[j] != 0:
+                        rr = 0
                         for c in range(nc):
-                            zw = wd[c]
-                            for j in range(W):
-                                if cf[oUNI + c, j] != 0.0:
-                                    u = U0[c, j] + (U1[c, j] - U0[c, j]) * (T[j] * inv_dt)
-                                    g = cf[oW + c, j] + cf[oK2 + c, j] * (u - X[zw, j])
-                                    g1 = cf[oK2 + c, j] * (
-                                        (U1[c, j] - U0[c, j]) * inv_dt - X[n + zw, j]
-                                    )
-                                    g2 = -cf[oK2 + c, j] * D1[n + zw, j]
-                                    _crossing2(TAU, g, g1, g2, j)
-                        if any_stop:
-                            for c in range(nc):
-                                for j in range(W):
-                                    a = 0.0
-                                    for tq in range(sp[ows + c * (n + 1)]):
-                                        m = sp[ows + c * (n + 1) + 1 + tq]
-                                        a += cf[oWS + c * n + m, j] * D1[n + m, j]
-                                    TS[j] = a  # the working space's acceleration (scratch)
-                                for i2 in range(nk[c, 1]):
-                                    for j in range(W):
-                                        g = -S[c, j] - KN[c, 2, i2, j]
-                                        _crossing2(TAU, g, -V[c, j], -TS[j], j)
-                                for i2 in range(nk[c, 2]):
-                                    for j in range(W):
-                                        _crossing2(
-                                            TAU, S[c, j] - KN[c, 4, i2, j], V[c, j], TS[j], j
-                                        )
-                        need = False
-                        for j in range(W):
-                            r = REM[j]
-                            t = TAU[j]
-                            # a kink at the very start is the one just reached (split 0) or
-                            # the rest of one reached short (a refinement, later splits)
-                            kink = t > (0.02 if split == 0 else 0.001) * r and t < 0.98 * r
-                            if split == 0:
-                                step = t if kink else 0.5 * r
-                            elif split == 1:
-                                step = t if kink else r
-                            else:
-                                step = r
-                            HH[j] = step
-                            REM[j] = r - step
-                            need = need or step > 0.0
-                        if not need:
-                            break
-                        _axpy(XS, X, HH, 0.5, D1, n2)
-                        for j in range(W):
-                            TS[j] = T[j] + 0.5 * HH[j]
-                        _deriv(
-                            cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
-                            D2, S, V, TF, F, G,
-                        )  # fmt: skip
-                        _axpy(XS, X, HH, 0.5, D2, n2)
-                        _deriv(
-                            cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
-                            D3, S, V, TF, F, G,
-                        )  # fmt: skip
-                        _axpy(XS, X, HH, 1.0, D3, n2)
-                        for j in range(W):
-                            TS[j] = T[j] + HH[j]
-                        _deriv(
-                            cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
-                            D4, S, V, TF, F, G,
-                        )  # fmt: skip
-                        for q in range(n2):
-                            for j in range(W):
-                                X[q, j] += (HH[j] / 6.0) * (
-                                    (D1[q, j] + D4[q, j]) + 2.0 * (D2[q, j] + D3[q, j])
-                                )
-                        more = False
-                        for j in range(W):
-                            T[j] = TS[j]
-                            more = more or REM[j] > 0.0
-                        if not more:
-                            break
-                # the exact linear step for the lanes that took no substep
-                for j in range(W):
-                    if NS[j] == 0 and MODE[j] == 0:
+                            if nk[c, 0] > 0 and V0[c, j] > 0.0:
+                                rr += 1 << c
+                        RG[j] = rr
+                        if DONE[j, rr] == 0:
+                            regime_coef(
+                                cf, lay, KN, nk, wd, n, nc, j, rr, dt, RC[j, rr], AA, AE, AT,
+                                AE2,
+                            )  # fmt: skip
+                            DONE[j, rr] = 1
                         for q in range(n2):
                             x = 0.0
                             for m in range(n2):
-                                x += cf[oAD + q * n2 + m, j] * X0[m, j]
+                                x += RC[j, rr, q * n2 + m] * X0[m, j]
                             for c in range(nc):
                                 x += (
-                                    cf[oG0 + q * nc + c, j] * U0[c, j]
-                                    + cf[oG1 + q * nc + c, j] * U1[c, j]
+                                    RC[j, rr, o_g0 + q * nc + c] * U0[c, j]
+                                    + RC[j, rr, o_g1 + q * nc + c] * U1[c, j]
                                 )
                             X[q, j] = x
-                for c in range(nc):
+                h3 = dt / 3.0
+                for j in range(W):
+                    if MODE[j] != 0:
+                        # the end's accelerations in the regime (its rows of A)
+                        rr = RG[j]
+                        for i2 in range(n):
+                            x = 0.0
+                            for m in range(n2):
+                                x += RC[j, rr, o_a + i2 * (n2 + nc) + m] * X[m, j]
+                            for c in range(nc):
+                                x += RC[j, rr, o_a + i2 * (n2 + nc) + n2 + c] * U1[c, j]
+                            QD[i2] = x
+                        hr = dt * cf[lay[L_LAM], j]
+                        mu = dt * hr * hr * hr / 24.0
+                        ok = True
+                        for c in range(nc):
+                            s1 = 0.0
+                            v1 = 0.0
+                            a1 = 0.0
+                            for tq in range(sp[ows + c * (n + 1)]):
+                                m = sp[ows + c * (n + 1) + 1 + tq]
+                                w = cf[oWS + c * n + m, j]
+                                s1 += w * X[m, j]
+                                v1 += w * X[n + m, j]
+                                a1 += w * QD[m]
+                            # on the road and off the stops at the end
+                            raw = cf[oW + c, j] + cf[oK2 + c, j] * (U1[c, j] - X[wd[c], j])
+                            ok = ok and (cf[oUNI + c, j] == 0.0 or raw > 0.0)
+                            if nk[c, 1] > 0:
+                                ok = ok and -s1 < KN[c, 2, 0, j]
+                            if nk[c, 2] > 0:
+                                ok = ok and s1 < KN[c, 4, 0, j]
+                            if nk[c, 0] > 0:
+                                sg = 1.0 if V0[c, j] > 0.0 else -1.0
+                                v0 = sg * V0[c, j]
+                                v1 = sg * v1
+                                a0 = sg * A0[c, j]
+                                a1 = sg * a1
+                                ma = mu * (abs(a0) + abs(a1))
+                                ok = (
+                                    ok and v0 > 0.0 and v1 > 0.0
+                                    and v0 + h3 * a0 > ma and v1 - h3 * a1 > ma
+                                )  # fmt: skip
+                        if ok:
+                            NS[j] = 0
+                        else:
+                            MODE[j] = 0
+                            for q in range(n2):
+                                X[q, j] = X0[q, j]
+                n_max = 0
+                for j in range(W):
+                    n_max = max(n_max, NS[j])
+            for i in range(n_max):
+                for j in range(W):
+                    ns = NS[j]
+                    H[j] = dt / ns if i < ns else 0.0
+                if i > 0:
+                    _deriv(
+                        cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, X, U0, U1, T, inv_dt, D1,
+                        S, V, TF, F, G,
+                    )  # fmt: skip
+                # up to three RK4 steps per substep, each ending at the first predicted
+                # kink in what remains of it (the quadratic or linear extrapolation of each
+                # switching function, :func:`_crossing2`): without a kink in the first
+                # search, halves; the third step takes what is left
+                for j in range(W):
+                    REM[j] = H[j]
+                for split in range(3):
+                    if split > 0:
+                        _deriv(
+                            cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, X, U0, U1, T, inv_dt,
+                            D1, S, V, TF, F, G,
+                        )  # fmt: skip
                     for j in range(W):
-                        U0[c, j] = U1[c, j]
-            for j in range(nv):
-                b = b0 + j
-                for q in range(3 * ny):
-                    red_f[b, q] = R[q, j]
-                for q in range(2 * ny):
-                    red_i[b, q] = I[q, j]
-                for q in range(3 * nc):
-                    counts[b, q] = CNT[q, j]
-    if do_env:
-        for p in range(1, n_parts):
-            for q in range(ny):
-                for k in range(N):
-                    if env_f[p, q, k] > env_f[0, q, k]:
-                        env_f[0, q, k] = env_f[p, q, k]
-                        env_i[0, q, k] = env_i[p, q, k]
-                    if env_f[p, ny + q, k] < env_f[0, ny + q, k]:
-                        env_f[0, ny + q, k] = env_f[p, ny + q, k]
-                        env_i[0, ny + q, k] = env_i[p, ny + q, k]
+                        TAU[j] = _FAR
+                    if any_nl_damper:
+                        for c in range(nc):
+                            for j in range(W):
+                                g1 = 0.0
+                                for tq in range(sp[ows + c * (n + 1)]):
+                                    m = sp[ows + c * (n + 1) + 1 + tq]
+                                    g1 += cf[oWS + c * n + m, j] * D1[n + m, j]
+                                for i2 in range(nk[c, 0]):
+                                    _crossing(TAU, V[c, j] - KN[c, 0, i2, j], g1, j)
+                                if deg[c] != 0:
+                                    _crossing(TAU, V[c, j], g1, j)
+                    for c in range(nc):
+                        zw = wd[c]
+                        for j in range(W):
+                            if cf[oUNI + c, j] != 0.0:
+                                u = U0[c, j] + (U1[c, j] - U0[c, j]) * (T[j] * inv_dt)
+                                g = cf[oW + c, j] + cf[oK2 + c, j] * (u - X[zw, j])
+                                g1 = cf[oK2 + c, j] * (
+                                    (U1[c, j] - U0[c, j]) * inv_dt - X[n + zw, j]
+                                )
+                                g2 = -cf[oK2 + c, j] * D1[n + zw, j]
+                                _crossing2(TAU, g, g1, g2, j)
+                    if any_stop:
+                        for c in range(nc):
+                            for j in range(W):
+                                a = 0.0
+                                for tq in range(sp[ows + c * (n + 1)]):
+                                    m = sp[ows + c * (n + 1) + 1 + tq]
+                                    a += cf[oWS + c * n + m, j] * D1[n + m, j]
+                                TS[j] = a  # the working space's acceleration (scratch)
+                            for i2 in range(nk[c, 1]):
+                                for j in range(W):
+                                    g = -S[c, j] - KN[c, 2, i2, j]
+                                    _crossing2(TAU, g, -V[c, j], -TS[j], j)
+                            for i2 in range(nk[c, 2]):
+                                for j in range(W):
+                                    _crossing2(TAU, S[c, j] - KN[c, 4, i2, j], V[c, j], TS[j], j)
+                    need = False
+                    for j in range(W):
+                        r = REM[j]
+                        t = TAU[j]
+                        # a kink at the very start is the one just reached (split 0) or
+                        # the rest of one reached short (a refinement, later splits)
+                        kink = t > (0.02 if split == 0 else 0.001) * r and t < 0.98 * r
+                        if split == 0:
+                            step = t if kink else 0.5 * r
+                        elif split == 1:
+                            step = t if kink else r
+                        else:
+                            step = r
+                        HH[j] = step
+                        REM[j] = r - step
+                        need = need or step > 0.0
+                    if not need:
+                        break
+                    _axpy(XS, X, HH, 0.5, D1, n2)
+                    for j in range(W):
+                        TS[j] = T[j] + 0.5 * HH[j]
+                    _deriv(
+                        cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
+                        D2, S, V, TF, F, G,
+                    )  # fmt: skip
+                    _axpy(XS, X, HH, 0.5, D2, n2)
+                    _deriv(
+                        cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
+                        D3, S, V, TF, F, G,
+                    )  # fmt: skip
+                    _axpy(XS, X, HH, 1.0, D3, n2)
+                    for j in range(W):
+                        TS[j] = T[j] + HH[j]
+                    _deriv(
+                        cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
+                        D4, S, V, TF, F, G,
+                    )  # fmt: skip
+                    for q in range(n2):
+                        for j in range(W):
+                            X[q, j] += (HH[j] / 6.0) * (
+                                (D1[q, j] + D4[q, j]) + 2.0 * (D2[q, j] + D3[q, j])
+                            )
+                    more = False
+                    for j in range(W):
+                        T[j] = TS[j]
+                        more = more or REM[j] > 0.0
+                    if not more:
+                        break
+            # the exact linear step for the lanes that took no substep
+            for j in range(W):
+                if NS[j] == 0 and MODE[j] == 0:
+                    for q in range(n2):
+                        x = 0.0
+                        for m in range(n2):
+                            x += cf[oAD + q * n2 + m, j] * X0[m, j]
+                        for c in range(nc):
+                            x += (
+                                cf[oG0 + q * nc + c, j] * U0[c, j]
+                                + cf[oG1 + q * nc + c, j] * U1[c, j]
+                            )
+                        X[q, j] = x
+            for c in range(nc):
+                for j in range(W):
+                    U0[c, j] = U1[c, j]
+        for j in range(nv):
+            b = b0 + j
+            for q in range(3 * ny):
+                red_f[b, q] = R[q, j]
+            for q in range(2 * ny):
+                red_i[b, q] = I[q, j]
+            for q in range(3 * nc):
+                counts[b, q] = CNT[q, j]
