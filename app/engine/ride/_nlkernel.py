@@ -728,11 +728,6 @@ def _ride_part(  # type: ignore[no-untyped-def]
                 for j in range(W):
                     ns = NS[j]
                     H[j] = dt / ns if i < ns else 0.0
-                if i > 0:
-                    _deriv(
-                        cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, X, U0, U1, T, inv_dt, D1,
-                        S, V, TF, F, G,
-                    )  # fmt: skip
                 # up to three RK4 steps per substep, each ending at the first predicted
                 # kink in what remains of it (the quadratic or linear extrapolation of each
                 # switching function, :func:`_crossing2`): without a kink in the first
@@ -740,7 +735,7 @@ def _ride_part(  # type: ignore[no-untyped-def]
                 for j in range(W):
                     REM[j] = H[j]
                 for split in range(3):
-                    if split > 0:
+                    if split > 0 or i > 0:  # (the sample's first: computed above)
                         _deriv(
                             cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, X, U0, U1, T, inv_dt,
                             D1, S, V, TF, F, G,
@@ -802,25 +797,22 @@ def _ride_part(  # type: ignore[no-untyped-def]
                         need = need or step > 0.0
                     if not need:
                         break
-                    _axpy(XS, X, HH, 0.5, D1, n2)
-                    for j in range(W):
-                        TS[j] = T[j] + 0.5 * HH[j]
-                    _deriv(
-                        cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
-                        D2, S, V, TF, F, G,
-                    )  # fmt: skip
-                    _axpy(XS, X, HH, 0.5, D2, n2)
-                    _deriv(
-                        cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
-                        D3, S, V, TF, F, G,
-                    )  # fmt: skip
-                    _axpy(XS, X, HH, 1.0, D3, n2)
-                    for j in range(W):
-                        TS[j] = T[j] + HH[j]
-                    _deriv(
-                        cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, XS, U0, U1, TS, inv_dt,
-                        D4, S, V, TF, F, G,
-                    )  # fmt: skip
+                    # the stages' slopes D2, D3, D4 at the midpoint (twice) and the end, in one
+                    # loop: one inlined copy of _deriv instead of three (numba's compile)
+                    for stage in range(3):
+                        Dp = D1 if stage == 0 else (D2 if stage == 1 else D3)
+                        Dn = D2 if stage == 0 else (D3 if stage == 1 else D4)
+                        _axpy(XS, X, HH, 1.0 if stage == 2 else 0.5, Dp, n2)
+                        if stage == 0:
+                            for j in range(W):
+                                TS[j] = T[j] + 0.5 * HH[j]
+                        elif stage == 2:
+                            for j in range(W):
+                                TS[j] = T[j] + HH[j]
+                        _deriv(
+                            cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, XS, U0, U1, TS,
+                            inv_dt, Dn, S, V, TF, F, G,
+                        )  # fmt: skip
                     for q in range(n2):
                         for j in range(W):
                             X[q, j] += (HH[j] / 6.0) * (
