@@ -23,7 +23,7 @@ reference result that several unit tests of the jobs layer compare a service's r
 computed once per session instead of once per test.
 
 ``ride_kernel_compiled``: the nonlinear ride kernel compiled (or loaded from numba's cache)
-once per checkout (tests/warm_ride_kernel.py): its compile takes some 200 s of one core, and two
+once per checkout (tests/warm_ride_kernel.py): its compile takes some 110 s of one core, and two
 xdist workers reaching ride tests at once would each compile it; under its lock the second
 waits and loads what the first compiled.
 """

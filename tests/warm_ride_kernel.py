@@ -1,7 +1,7 @@
 """The nonlinear ride kernel compiled into numba's cache, or loaded from it, once per checkout:
 ``python -m tests.warm_ride_kernel``.
 
-Its compile takes some 200 s of one core. Every process that needs it first takes an exclusive
+Its compile takes some 110 s of one core. Every process that needs it first takes an exclusive
 lock on a file beside the kernel's cache (:func:`lock_path`), calls it once on a tiny half car,
 and lets go: a process that comes while another compiles waits and then loads what numba wrote
 (about a second). ``.ci/run`` starts this module in the background before the lint stage, so
