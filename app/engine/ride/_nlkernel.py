@@ -735,7 +735,9 @@ def _ride_part(  # type: ignore[no-untyped-def]
                 for j in range(W):
                     REM[j] = H[j]
                 for split in range(3):
-                    if split > 0 or i > 0:  # (the sample's first: computed above)
+                    # the slope at the split's start; the first split of the first substep
+                    # starts at the sample, whose slope D1 was computed for its outputs
+                    if split > 0 or i > 0:
                         _deriv(
                             cf, lay, KN, nk, deg, wd, sp, n, nc, any_stop, X, U0, U1, T, inv_dt,
                             D1, S, V, TF, F, G,
