@@ -185,11 +185,12 @@ def _quarter(values: Mapping[str, str], fuzzy: frozenset[str]) -> str:
     _corner(c, x, "model.", "")
     c.caption(x, _BODY_TOP - 12, "one corner of the car (the paper's Eq. 8)")
     # the optional nonlinear elements' parameters (app.contract.element_spec), in a column
-    c.caption(330, _BODY_TOP - 12, "nonlinear elements", "start")
+    # (drawn for every quarter car: the dashboard's model picker shows what can be added)
+    c.caption(330, _BODY_TOP - 12, "optional nonlinear elements", "start")
     for i, path in enumerate(ELEMENT_PARAMETERS):
         c.label(330, _BODY_TOP + 8 + 28 * i, path)
     return c.svg(
-        470,
+        500,
         "quarter-car model: body mass m1 on spring k1 and damper c1 over the "
         "wheel mass m2 on its tire k2",
     )
@@ -301,7 +302,7 @@ def model_schematic(
         width = 950
     # the axles' optional nonlinear elements' parameters (app.contract.model_spec), a column
     # per axle
-    c.caption(width + 10, _BODY_TOP - 40, "nonlinear elements", "start")
+    c.caption(width + 10, _BODY_TOP - 40, "optional nonlinear elements", "start")
     for k, axle in enumerate(("front", "rear")):
         x = width + 10 + 120 * k
         c.caption(x, _BODY_TOP - 20, axle, "start")
