@@ -113,7 +113,7 @@ def test_every_figure_builds_and_serializes(result: AnalysisResult) -> None:
     assert list(built) == names
     for name in names:
         fig = build_figure(result, name)
-        assert isinstance(fig, go.Figure)
+        go.Figure(fig.to_plotly_json())  # plotly's validators accept it (strict: unknown raises)
         doc = figure_json(result, name)
         text = json.dumps(doc, allow_nan=False)  # strict JSON: no NaN, no numpy types
         assert "bdata" not in text  # plain arrays, readable by any plotly.js

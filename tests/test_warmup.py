@@ -62,8 +62,7 @@ def test_warm_up_leaves_no_thread_and_no_socket() -> None:
 
 
 _FIRST_FIGURES = """
-import json, sys
-from plotly.validator_cache import ValidatorCache
+import json, sys, time
 from app.analysis import run_analysis
 from app.contract.spec import parse_spec
 from app.jobs.artifacts import build_figures_and_report
@@ -74,25 +73,20 @@ doc["optimizer"]["points"] = 6
 doc["outputs"] = ["acceleration", "tire_force"]
 if sys.argv[1] == "warm":
     warm_up()
-before = len(ValidatorCache._cache)
-build_figures_and_report(run_analysis(parse_spec(doc), workers=1))
-print(json.dumps([before, len(ValidatorCache._cache)]))
+result = run_analysis(parse_spec(doc), workers=1)
+before = set(sys.modules)
+build_figures_and_report(result)
+print(json.dumps(sorted(set(sys.modules) - before)))
 """
 
 
 def test_the_warm_up_covers_what_a_later_job_s_figures_need() -> None:
-    """The point of the warm-up: Plotly creates a validator per figure property the first time a
-    process sets it, the cold cost of a process's first figures (on the 2-core machine 0.3-1 s
-    more than in a warm process). In a fresh interpreter, the figures and report of a different
-    spectral result (other α-levels and outputs) need almost no validator that :func:`warm_up`
-    did not already create; without the warm-up, all of them are new."""
-
-    def validators(mode: str) -> tuple[int, int]:
-        before, after = _fresh(_FIRST_FIGURES, mode)
-        return int(before), int(after)
-
-    cold_before, cold_after = validators("cold")
-    warm_before, warm_after = validators("warm")
-    assert cold_before < 0.1 * cold_after  # the cold process creates them while drawing
-    assert warm_before >= 0.9 * cold_after  # the warm-up created nearly all of them already
-    assert warm_after - warm_before <= 0.1 * cold_after
+    """The point of the warm-up for the figures: what a process's first figures and report
+    import (the rendering modules, plotly's writers and its bundled plotly.js). In a fresh
+    interpreter, the figures and report of a different spectral result (other α-levels and
+    outputs) import nothing that :func:`warm_up` did not; without the warm-up, they import
+    the rendering stack."""
+    cold = _fresh(_FIRST_FIGURES, "cold")
+    warm = _fresh(_FIRST_FIGURES, "warm")
+    assert "app.rendering.report" in cold and "plotly.io" in cold, cold
+    assert warm == [], warm

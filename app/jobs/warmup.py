@@ -1,10 +1,8 @@
 """Warm a worker before its pool processes fork: what a job's first run would otherwise pay.
 
-A fresh Python process pays, on its first job, for importing the analysis and rendering stacks,
-for loading the compiled numba kernels from their cache, and for Plotly creating the validators of
-every figure property it sets (lazily, per property): on the 2-core machine of the benchmarks
-about 1 s more for a spectral job's figures and report and 0.8 s more for its analysis than the
-same work in a warm process. Celery's prefork pool forks its processes from the worker's main
+A fresh Python process pays, on its first job, for importing the analysis and rendering stacks
+(plotly's writers and its bundled plotly.js among them) and for loading the compiled numba kernels
+from their cache. Celery's prefork pool forks its processes from the worker's main
 process, so doing that work once there, before the pool starts, gives every pool process (and
 every one that replaces a recycled process) a warm start, shared copy-on-write.
 

@@ -28,7 +28,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
-import plotly.graph_objects as go
 import plotly.offline
 
 from app.contract.results import AnalysisResult, Bound, LimitResult, OutputResult
@@ -44,6 +43,7 @@ from app.rendering.figures import (
     output_label,
     pretty_unit,
 )
+from app.rendering.figures._figure import Figure
 from app.rendering.figures.pbox import percent
 from app.rendering.figures.series import HISTORY_STATISTICS, BoundSeries, bound_series
 from app.rendering.glossary import glossary_html
@@ -229,7 +229,7 @@ class ReportContext:
 
     result: AnalysisResult
     workers: int = 1
-    figures: Mapping[str, go.Figure] | None = field(default=None, repr=False)
+    figures: Mapping[str, Figure] | None = field(default=None, repr=False)
     """the result's figures already built (by name), if the caller has them"""
     _names: list[str] | None = field(default=None, repr=False)
     _cards: dict[str, FigureCard] | None = field(default=None, repr=False)
@@ -556,7 +556,7 @@ def _plain(text: str | None) -> str:
     return re.sub(r"\s*<br\s*/?>\s*", " ", text or "").strip()
 
 
-def _take_title(fig: go.Figure) -> tuple[str, str]:
+def _take_title(fig: Figure) -> tuple[str, str]:
     """Remove the figure's own title and subtitle (the report prints them as HTML once) and shrink
     the top margin and height by the room they took; returns (title, subtitle)."""
     title = _plain(fig.layout.title.text)
@@ -584,7 +584,7 @@ def _render_card(result: AnalysisResult, name: str) -> FigureCard:
     return _card(build_figure(result, name), name)
 
 
-def _card(fig: go.Figure, name: str) -> FigureCard:
+def _card(fig: Figure, name: str) -> FigureCard:
     """The built figure ``name`` rendered as a card; its title and subtitle are taken out of
     ``fig`` (which is changed)."""
     title, subtitle = _take_title(fig)
@@ -902,7 +902,7 @@ def render_report(
     result: AnalysisResult,
     *,
     workers: int = 1,
-    figures: Mapping[str, go.Figure] | None = None,
+    figures: Mapping[str, Figure] | None = None,
 ) -> str:
     """The report as one self-contained HTML document (plotly.js inline, nothing external);
     its figures rendered in ``workers`` processes (:func:`render_figure_cards`; the document

@@ -34,10 +34,12 @@ Colour scheme, the same in every figure: fuzzy lower bound (and what attains it)
 purple, α-levels in grey (light α = 0 to dark α = 1), cross-checks Monte Carlo red and vertex cyan
 (open markers: they are checks, not the result), flags (proven miss, clamped) black-edged markers.
 
-Layout: :mod:`.style` (template, colours, labels, axis helpers, decimation), one module per figure
-family (:mod:`.inputs`, :mod:`.road`, :mod:`.bounds`, :mod:`.envelopes`, :mod:`.convergence`) and
-:mod:`.registry` (the table of kinds, lookup and building). A new family is one module and one
-registry entry.
+Layout: :mod:`._figure` (a figure as plain data: plotly's ``Figure``, ``Scatter``, ``Bar`` and
+``make_subplots`` as the families use them, giving plotly's documents about ten times faster than
+plotly's validated objects), :mod:`.style` (template, colours, labels, axis helpers,
+decimation), one module per figure family (:mod:`.inputs`, :mod:`.road`, :mod:`.bounds`,
+:mod:`.envelopes`, :mod:`.convergence`...) and :mod:`.registry` (the table of kinds, lookup and
+building). A new family is one module and one registry entry.
 """
 
 from app.rendering.figures.bounds import is_degenerate

@@ -7,9 +7,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-import plotly.graph_objects as go
-
 from app.contract.results import AnalysisResult, Bound
+from app.rendering.figures._figure import Figure, scatter
 from app.rendering.figures.series import BoundSeries, bound_series
 from app.rendering.figures.style import (
     CHECK_STYLE,
@@ -63,12 +62,12 @@ _AT_BOUND_MARKERS: dict[str, dict[str, Any]] = {
 
 def _marks(
     xs: Sequence[float | None], ys: Sequence[float | None], texts: Sequence[str], **style: Any
-) -> go.Scatter:
+) -> dict[str, Any]:
     """Marks at ``(xs, ys)``, each hovering its text; ``style``: marker, name, legend..."""
-    return go.Scatter(x=xs, y=ys, mode="markers", hovertext=texts, hoverinfo="text", **style)
+    return scatter(x=xs, y=ys, mode="markers", hovertext=texts, hoverinfo="text", **style)
 
 
-def fig_bounds_of(result: AnalysisResult, series: BoundSeries) -> go.Figure:
+def fig_bounds_of(result: AnalysisResult, series: BoundSeries) -> Figure:
     """The α-cut membership figure of one bounded statistic (history or spectral): α against
     the bounds, with the cross-check hulls and the flags."""
     out_unit = series.unit
@@ -77,9 +76,9 @@ def fig_bounds_of(result: AnalysisResult, series: BoundSeries) -> go.Figure:
     alphas = [b.alpha for b in bounds]
     lows = [b.lower for b in bounds]
     ups = [b.upper for b in bounds]
-    fig = go.Figure()
+    fig = Figure()
     fig.add_trace(  # the fuzzy number's shape, for the eye
-        go.Scatter(
+        scatter(
             x=json_list(lows + ups[::-1]),
             y=json_list(alphas + alphas[::-1]),
             fill="toself",
@@ -100,7 +99,7 @@ def fig_bounds_of(result: AnalysisResult, series: BoundSeries) -> go.Figure:
                 f"evaluations: {b.evaluations}<br>inputs:<br>{point_text(point, result)}"
             )
         fig.add_trace(
-            go.Scatter(
+            scatter(
                 x=json_list(values),
                 y=json_list(alphas),
                 mode="lines+markers",
@@ -210,7 +209,7 @@ def is_degenerate(result: AnalysisResult, bound: Bound, names: Sequence[str] | N
     return any(c is not None and c[1] > c[0] for c in cuts)
 
 
-def _bound_inputs(result: AnalysisResult, output: str, statistic: str) -> go.Figure:
+def _bound_inputs(result: AnalysisResult, output: str, statistic: str) -> Figure:
     series = bound_series(result, output, statistic)
     bounds = series.bounds
     names = [n for n in result.inputs if any(n in b.argmin or n in b.argmax for b in bounds)]
@@ -278,18 +277,18 @@ def _bound_inputs(result: AnalysisResult, output: str, statistic: str) -> go.Fig
 
 
 def _of_statistic(
-    draw: Callable[[AnalysisResult, str, str], go.Figure], statistic: str
-) -> Callable[[AnalysisResult, str | None], go.Figure]:
+    draw: Callable[[AnalysisResult, str, str], Figure], statistic: str
+) -> Callable[[AnalysisResult, str | None], Figure]:
     """A per-output registry builder that draws ``statistic``'s bounds."""
 
-    def build(result: AnalysisResult, output: str | None) -> go.Figure:
+    def build(result: AnalysisResult, output: str | None) -> Figure:
         assert output is not None
         return draw(result, output, statistic)
 
     return build
 
 
-def _fig_history_bounds(result: AnalysisResult, output: str, statistic: str) -> go.Figure:
+def _fig_history_bounds(result: AnalysisResult, output: str, statistic: str) -> Figure:
     return fig_bounds_of(result, bound_series(result, output, statistic))
 
 

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import plotly.graph_objects as go
-
 from app.contract.results import AnalysisResult
+from app.rendering.figures._figure import Figure, scatter
 from app.rendering.figures.style import (
     COLORS,
     alpha_text,
@@ -17,7 +16,7 @@ from app.rendering.figures.style import (
 )
 
 
-def fig_convergence(result: AnalysisResult, _output: str | None) -> go.Figure:
+def fig_convergence(result: AnalysisResult, _output: str | None) -> Figure:
     outs = [o for o in result.outputs if any(c.output == o for c in result.convergence)]
     outs += sorted({c.output for c in result.convergence} - set(outs))
     fig = new_figure(len(outs), [output_label(o) for o in outs])
@@ -32,7 +31,7 @@ def fig_convergence(result: AnalysisResult, _output: str | None) -> go.Figure:
         unit = result.outputs[c.output].unit if c.output in result.outputs else ""
         stat = " RMS" if c.statistic == "rms" else ""
         fig.add_trace(
-            go.Scatter(
+            scatter(
                 x=list(c.evaluations[:n]),
                 y=json_list(c.best[:n]),
                 mode="lines",

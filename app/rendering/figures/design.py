@@ -13,10 +13,9 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-import plotly.graph_objects as go
-
 from app.contract import catalog
 from app.contract.results import AnalysisResult
+from app.rendering.figures._figure import Figure, scatter
 from app.rendering.figures.style import (
     axis_title,
     finish_figure,
@@ -93,10 +92,10 @@ def _designs(
     name: str,
     units: Sequence[str] = (),
     **style: Any,
-) -> go.Scatter:
+) -> dict[str, Any]:
     """The designs ``docs`` at ``(x(e), y(e))``, hovering their variables, objectives (in
     ``units``) and constraints; ``style``: the trace's mode, line and marker."""
-    return go.Scatter(
+    return scatter(
         x=[x(e) for e in docs],
         y=[y(e) for e in docs],
         name=name,
@@ -111,7 +110,7 @@ def _at(group: str, key: str | int) -> Callable[[Design], Any]:
     return lambda e: e[group][key]
 
 
-def fig_design(result: AnalysisResult, _: str | None = None) -> go.Figure:
+def fig_design(result: AnalysisResult, _: str | None = None) -> Figure:
     """The first objective over the design space (module docstring)."""
     d = _section(result)
     names = list(d["variable_ranges"])
@@ -156,7 +155,7 @@ def fig_design(result: AnalysisResult, _: str | None = None) -> go.Figure:
     return finish_figure(fig, "Robust design: the objective over the design space", sub)
 
 
-def fig_design_pareto(result: AnalysisResult, _: str | None = None) -> go.Figure:
+def fig_design_pareto(result: AnalysisResult, _: str | None = None) -> Figure:
     """The feasible designs' worst cases of the two objectives and their Pareto front."""
     d = _section(result)
     specs = d["objective_specs"]

@@ -10,10 +10,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import plotly.graph_objects as go
 
 from app.contract.results import AnalysisResult
 from app.engine.nonlinear import ADAMS_STOP_TABLE, degressive_force, table_force
+from app.rendering.figures._figure import Figure, scatter
 from app.rendering.figures.style import COLORS, finish_figure, float_series, new_figure
 
 __all__ = ["fig_elements", "has_elements"]
@@ -75,7 +75,7 @@ def _damper_curve(damper: dict[str, Any], v: np.ndarray) -> np.ndarray | None:
     return degressive_force(v, cc, cr, dc, dr)
 
 
-def fig_elements(result: AnalysisResult, _: str | None = None) -> go.Figure:
+def fig_elements(result: AnalysisResult, _: str | None = None) -> Figure:
     """Damper force over the relative velocity (rebound positive) and stop forces over the
     working space, at the peak values; a ride model's per axle (front solid, rear dashed)."""
     fig = new_figure(
@@ -90,7 +90,7 @@ def fig_elements(result: AnalysisResult, _: str | None = None) -> go.Figure:
             f = _damper_curve(damper, v)
             if f is not None:
                 fig.add_trace(
-                    go.Scatter(
+                    scatter(
                         x=float_series(v),
                         y=float_series(f),
                         mode="lines",
@@ -110,7 +110,7 @@ def fig_elements(result: AnalysisResult, _: str | None = None) -> go.Figure:
             depth = np.linspace(0.0, float(table[-1][0]), 200)
             force = table_force(table, depth)
             fig.add_trace(
-                go.Scatter(
+                scatter(
                     x=float_series(sign * (gap + depth)),
                     y=float_series(sign * force),
                     mode="lines",

@@ -11,10 +11,10 @@ from collections.abc import Sequence
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
-import plotly.graph_objects as go
 from numpy.typing import NDArray
 
 from app.contract.results import AnalysisResult, EnvelopeLevel
+from app.rendering.figures._figure import Figure, bar, scatter
 from app.rendering.figures.style import (
     COLORS,
     MAX_POINTS,
@@ -39,13 +39,13 @@ from app.rendering.figures.style import (
 )
 
 
-def fig_envelope(result: AnalysisResult, output: str | None) -> go.Figure:
+def fig_envelope(result: AnalysisResult, output: str | None) -> Figure:
     assert output is not None
     out = result.outputs[output]
     unit = pretty_unit(out.unit)
     label = output_label(output)
     levels = sorted(out.envelope, key=lambda lv: lv.alpha)
-    fig = go.Figure()
+    fig = Figure()
     decimated = False
     for i, lvl in enumerate(levels):
         lo = lvl.lower_array()
@@ -89,7 +89,7 @@ def fig_envelope(result: AnalysisResult, output: str | None) -> go.Figure:
             imin, imax = int(np.nanargmin(lo)), int(np.nanargmax(hi))
             tmin, tmax = time_axis(result, lo.size)[imin], time_axis(result, hi.size)[imax]
             fig.add_trace(
-                go.Scatter(
+                scatter(
                     x=[tmin, tmax],
                     y=[float(lo[imin]), float(hi[imax])],
                     mode="markers",
@@ -114,7 +114,7 @@ def fig_envelope(result: AnalysisResult, output: str | None) -> go.Figure:
             b = hist[0]
             t0, t1 = float(t[0]), float(t[-1])
             fig.add_trace(
-                go.Scatter(
+                scatter(
                     x=[t0, t1, None, t0, t1],
                     y=json_list([b.lower, b.lower, np.nan, b.upper, b.upper]),
                     mode="lines",
@@ -196,7 +196,7 @@ def _attaining_values(lvl: EnvelopeLevel, name: str, which: NDArray[np.int64]) -
     return vals[~np.isnan(vals)]
 
 
-def fig_envelope_input_shares(result: AnalysisResult, output: str | None) -> go.Figure:
+def fig_envelope_input_shares(result: AnalysisResult, output: str | None) -> Figure:
     """Per α-level (a subplot each) and input, stacked horizontal bars: the share of time steps at
     which the input of the point attaining lower(t) (and upper(t)) is at the low end, inside or
     at the high end of its α-cut (the longest stretches at one end are
@@ -228,7 +228,7 @@ def fig_envelope_input_shares(result: AnalysisResult, output: str | None) -> go.
                 )
         for key, legend, color in _END_STYLE:
             fig.add_trace(
-                go.Bar(
+                bar(
                     y=cats,
                     x=json_list(shares[key]),
                     orientation="h",
@@ -326,7 +326,7 @@ def runs_level(result: AnalysisResult, output: str) -> EnvelopeLevel | None:
     return levels[0] if levels else None
 
 
-def fig_envelope_runs(result: AnalysisResult, output: str | None) -> go.Figure:
+def fig_envelope_runs(result: AnalysisResult, output: str | None) -> Figure:
     """Per input and side, the :data:`RUNS_SHOWN` longest stretches of time in which the input of
     the point attaining lower(t) (or upper(t)) stays at one end of its cut at the lowest α: bars
     on the time axis (a Gantt chart), blue at the low end, red at the high end. The row's label
@@ -368,11 +368,11 @@ def fig_envelope_runs(result: AnalysisResult, output: str | None) -> go.Figure:
                     f"the point attaining {side}(t)<br>from t = {t0:.4g} s for {length:.3g} s "
                     f"({run.steps:,} steps)"
                 )
-    fig = go.Figure()
+    fig = Figure()
     for end in ("low", "high"):
         b = bars[end]
         fig.add_trace(
-            go.Bar(
+            bar(
                 y=b["y"],
                 base=json_list(b["base"]),
                 x=json_list(b["x"]),

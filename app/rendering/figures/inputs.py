@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import plotly.graph_objects as go
-
 from app.contract.results import AnalysisResult
+from app.rendering.figures._figure import Figure, scatter
 from app.rendering.figures.style import (
     COLORS,
     add_cut_segments,
@@ -20,7 +19,7 @@ from app.rendering.figures.style import (
 )
 
 
-def fig_inputs(result: AnalysisResult, _output: str | None) -> go.Figure:
+def fig_inputs(result: AnalysisResult, _output: str | None) -> Figure:
     names = list(result.inputs)
     fig = new_figure(len(names), [f"{input_label(n)} ({n})" for n in names])
     alphas = sorted({a for inp in result.inputs.values() for a in inp.alphas})
@@ -28,7 +27,7 @@ def fig_inputs(result: AnalysisResult, _output: str | None) -> go.Figure:
         inp = result.inputs[name]
         unit = pretty_unit(inp.unit)
         fig.add_trace(
-            go.Scatter(
+            scatter(
                 x=json_list(inp.membership_x),
                 y=json_list(inp.membership_mu),
                 mode="lines",

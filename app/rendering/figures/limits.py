@@ -3,10 +3,9 @@
 
 from __future__ import annotations
 
-import plotly.graph_objects as go
-
 from app.contract import catalog
 from app.contract.results import AnalysisResult, LimitResult
+from app.rendering.figures._figure import Figure, bar, scatter
 from app.rendering.figures.style import (
     add_caption,
     finish_figure,
@@ -36,7 +35,7 @@ def scenario_text(lim: LimitResult, inputs: list[str]) -> str:
     return ", ".join(parts)
 
 
-def fig_limits(result: AnalysisResult, _: str | None = None) -> go.Figure:
+def fig_limits(result: AnalysisResult, _: str | None = None) -> Figure:
     """Per limit, the statistic's membership function read as Π(Y ≥ y) (its upper branch) and
     Π(Y ≤ y) (its lower branch), the limit as a vertical line, α* and the scenario."""
     lims = result.limits
@@ -49,7 +48,7 @@ def fig_limits(result: AnalysisResult, _: str | None = None) -> go.Figure:
         row = {"row": k, "col": 1} if len(lims) > 1 else {}
         for branch, name, color in _BRANCHES:
             fig.add_trace(
-                go.Scatter(
+                scatter(
                     x=[getattr(c, branch) for _, c in pairs],
                     y=alphas,
                     mode="lines+markers",
@@ -75,19 +74,19 @@ def fig_limits(result: AnalysisResult, _: str | None = None) -> go.Figure:
     return finish_figure(fig, "Possibility of exceeding the design limits", rows=len(lims))
 
 
-def fig_influence(result: AnalysisResult, output: str | None) -> go.Figure:
+def fig_influence(result: AnalysisResult, output: str | None) -> Figure:
     """A tornado chart: each input's share of the interval width, per statistic, at the lowest
     α (the widest cut), largest first."""
     assert output is not None
     entries = result.outputs[output].influence
-    fig = go.Figure()
+    fig = Figure()
     stats = sorted({e.statistic for e in entries})
     for stat in stats:
         rows = [e for e in entries if e.statistic == stat]
         e = min(rows, key=lambda r: r.alpha)
         order = sorted(e.shares, key=lambda p: e.shares[p])
         fig.add_trace(
-            go.Bar(
+            bar(
                 x=[e.shares[p] for p in order],
                 y=[input_label(p) for p in order],
                 orientation="h",

@@ -14,10 +14,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import plotly.graph_objects as go
 from numpy.typing import ArrayLike
 
 from app.contract.results import AnalysisResult, LimitResult
+from app.rendering.figures._figure import Figure, scatter
 from app.rendering.figures.style import (
     add_caption,
     alpha_color,
@@ -84,7 +84,7 @@ def _read_off(panel: PBoxPanel, cut: PBoxCut) -> tuple[float, float] | None:
     return float(1.0 - hi), float(1.0 - lo)
 
 
-def pbox_figure(panels: Sequence[PBoxPanel], title: str, subtitle: str = "") -> go.Figure:
+def pbox_figure(panels: Sequence[PBoxPanel], title: str, subtitle: str = "") -> Figure:
     """One subplot per panel: per α the band between the lower and the upper curve (grey of the
     α-level, α = 0 lightest), the limit as a dashed red line, and the probability interval of
     exceeding at the lowest α in the panel's annotation."""
@@ -96,7 +96,7 @@ def pbox_figure(panels: Sequence[PBoxPanel], title: str, subtitle: str = "") -> 
             color = alpha_color(cut.alpha)
             name = f"α = {alpha_text(cut.alpha)}"
             fig.add_trace(
-                go.Scatter(
+                scatter(
                     x=x,
                     y=float_series(cut.lower),
                     mode="lines",
@@ -109,7 +109,7 @@ def pbox_figure(panels: Sequence[PBoxPanel], title: str, subtitle: str = "") -> 
                 **row,
             )
             fig.add_trace(
-                go.Scatter(
+                scatter(
                     x=x,
                     y=float_series(cut.upper),
                     mode="lines",
@@ -157,7 +157,7 @@ def panel_of_limit(lim: LimitResult) -> PBoxPanel | None:
     )
 
 
-def fig_pbox(result: AnalysisResult, _: str | None = None) -> go.Figure:
+def fig_pbox(result: AnalysisResult, _: str | None = None) -> Figure:
     """The p-boxes of the result's limits that carry a distribution (registry builder)."""
     panels = [p for p in (panel_of_limit(lim) for lim in result.limits) if p is not None]
     road = result.spec.get("road") if result.spec else None

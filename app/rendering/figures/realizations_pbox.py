@@ -8,10 +8,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import plotly.graph_objects as go
 
 from app.contract.limit_spec import LIMIT_HISTORY_STATISTICS
 from app.contract.results import AnalysisResult, Hull, LimitResult
+from app.rendering.figures._figure import Figure
 from app.rendering.figures.pbox import PBoxCut, PBoxPanel, pbox_figure
 from app.rendering.figures.style import output_label
 
@@ -57,7 +57,7 @@ def empirical_pbox(alpha: float, focal: Sequence[Hull]) -> PBoxCut:
     return PBoxCut(alpha, lower=steps(highs), upper=steps(lows), levels=x)
 
 
-def fig_realizations_pbox(result: AnalysisResult, _: str | None = None) -> go.Figure:
+def fig_realizations_pbox(result: AnalysisResult, _: str | None = None) -> Figure:
     """Per limit on the realizations' statistic and per α the band between the lower CDF
     (the share of roads whose whole interval lies at or below y) and the upper CDF (the share
     whose interval reaches y), the limit as a dashed line, and the belief and plausibility of

@@ -15,12 +15,12 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
-import plotly.graph_objects as go
 from plotly.utils import PlotlyJSONEncoder
 
 from app.contract.catalog import SPECTRAL_STATISTICS
 from app.contract.catalog import statistic as _statistic
 from app.contract.results import AnalysisResult
+from app.rendering.figures._figure import Figure
 from app.rendering.figures.bounds import (
     fig_bound_inputs,
     fig_bound_inputs_rms,
@@ -58,7 +58,7 @@ __all__ = [
     "figure_title",
 ]
 
-Builder = Callable[[AnalysisResult, "str | None"], go.Figure]
+Builder = Callable[[AnalysisResult, "str | None"], Figure]
 
 
 class FigureKind(NamedTuple):
@@ -112,7 +112,7 @@ def _output_has_spectral(statistic: str) -> Applies:
 def _history_statistic_figure(statistic: str) -> Builder:
     """The α-cut figure of a history statistic of an output (its bounds per α)."""
 
-    def build(result: AnalysisResult, output: str | None) -> go.Figure:
+    def build(result: AnalysisResult, output: str | None) -> Figure:
         from app.rendering.figures.bounds import fig_bounds_of
         from app.rendering.figures.series import bound_series
 
@@ -249,7 +249,7 @@ def figure_title(result: AnalysisResult, name: str) -> str:
     return title.format(output=capitalized(output_label(output)))
 
 
-def build_figure(result: AnalysisResult, name: str) -> go.Figure:
+def build_figure(result: AnalysisResult, name: str) -> Figure:
     """The figure ``name`` of ``result``; KeyError if it is unknown or does not apply."""
     kind, output = _resolve(result, name)
     return FIGURES[kind].builder(result, output)
@@ -260,7 +260,7 @@ def figure_json(result: AnalysisResult, name: str) -> dict[str, Any]:
     return figure_doc(build_figure(result, name))
 
 
-def figure_doc(fig: go.Figure) -> dict[str, Any]:
+def figure_doc(fig: Figure) -> dict[str, Any]:
     """A built figure as :func:`figure_json` gives it (the figure is not changed)."""
     plain = _plain_arrays(fig.to_plotly_json())
     doc: dict[str, Any] = json.loads(json.dumps(plain, cls=PlotlyJSONEncoder))
@@ -282,6 +282,6 @@ def _plain_arrays(obj: Any) -> Any:
     return obj
 
 
-def build_all(result: AnalysisResult) -> dict[str, go.Figure]:
+def build_all(result: AnalysisResult) -> dict[str, Figure]:
     """Every figure that applies, by name, in report order."""
     return {name: FIGURES[k].builder(result, o) for name, (k, o) in _index(result).items()}

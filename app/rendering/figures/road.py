@@ -6,10 +6,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import plotly.graph_objects as go
 
 from app.contract.results import AnalysisResult
 from app.engine.road import class_wording
+from app.rendering.figures._figure import Figure, scatter
 from app.rendering.figures.style import (
     COLORS,
     decimate_indices,
@@ -70,7 +70,7 @@ def psd_range(
     return bottom - _MARGIN_DECADES, top + _MARGIN_DECADES
 
 
-def fig_road(result: AnalysisResult, _output: str | None) -> go.Figure:
+def fig_road(result: AnalysisResult, _output: str | None) -> Figure:
     road = result.road
     h = np.asarray(road.height, dtype=float)
     n_psd = min(len(road.psd_n), max(len(road.psd_estimate), len(road.psd_target)))
@@ -79,7 +79,7 @@ def fig_road(result: AnalysisResult, _output: str | None) -> go.Figure:
     t = time_axis(result, h.size)
     idx = decimate_indices(h, keep="both")
     fig.add_trace(
-        go.Scatter(
+        scatter(
             x=float_series(t[idx]),
             y=float_series(h[idx]),
             mode="lines",
@@ -103,7 +103,7 @@ def fig_road(result: AnalysisResult, _output: str | None) -> go.Figure:
         if band is not None and yr is not None:
             y0, y1 = 10.0 ** yr[0], 10.0 ** yr[1]
             fig.add_trace(
-                go.Scatter(
+                scatter(
                     x=[band[0], band[1], band[1], band[0], band[0]],
                     y=[y0, y0, y1, y1, y0],
                     mode="lines",
@@ -127,7 +127,7 @@ def fig_road(result: AnalysisResult, _output: str | None) -> go.Figure:
             x, y = nn[:m], np.asarray(values[:m], dtype=float)
             ok = (x > 0) & (y > 0)
             fig.add_trace(
-                go.Scatter(
+                scatter(
                     x=json_list(np.where(ok, x, np.nan)),
                     y=json_list(np.where(ok, y, np.nan)),
                     mode="lines",

@@ -17,9 +17,8 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-import plotly.graph_objects as go
-
 from app.engine.road import ISO8608_CLASSES
+from app.rendering.figures._figure import Figure, scatter
 from app.rendering.figures.style import COLORS, finish_figure, new_figure, rgba_color
 
 __all__ = ["CLASS_COLORS", "fig_road_class", "road_class_figure"]
@@ -44,7 +43,7 @@ def _limits() -> list[float]:
     return [classes[0].lower, *(c.upper for c in classes)]
 
 
-def fig_road_class(doc: Mapping[str, Any]) -> go.Figure:
+def fig_road_class(doc: Mapping[str, Any]) -> Figure:
     """The figure of a classification ``doc`` (the JSON of :func:`classify_road`). Raises
     KeyError/TypeError/ValueError on a document that is not one."""
     n0 = float(doc["n0"])
@@ -64,7 +63,7 @@ def fig_road_class(doc: Mapping[str, Any]) -> go.Figure:
     limits = _limits()
     for i, g in enumerate(limits):
         fig.add_trace(
-            go.Scatter(
+            scatter(
                 x=[n_lo, n_hi],
                 y=[g * (n_lo / n0) ** -2.0, g * (n_hi / n0) ** -2.0],
                 mode="lines",
@@ -89,7 +88,7 @@ def fig_road_class(doc: Mapping[str, Any]) -> go.Figure:
             col=1,
         )
     fig.add_trace(
-        go.Scatter(
+        scatter(
             x=centres,
             y=values,
             mode="markers",
@@ -103,7 +102,7 @@ def fig_road_class(doc: Mapping[str, Any]) -> go.Figure:
     steps = 40
     n_fit = [fit_lo * (fit_hi / fit_lo) ** (k / steps) for k in range(steps + 1)]
     fig.add_trace(
-        go.Scatter(
+        scatter(
             x=n_fit,
             y=[G0 * (n / n0) ** -w for n in n_fit],
             mode="lines",
@@ -115,7 +114,7 @@ def fig_road_class(doc: Mapping[str, Any]) -> go.Figure:
         col=1,
     )
     fig.add_trace(
-        go.Scatter(
+        scatter(
             x=[n0],
             y=[G0],
             mode="markers",
@@ -143,7 +142,7 @@ def fig_road_class(doc: Mapping[str, Any]) -> go.Figure:
         iri = s.get("iri")
         iri_text = f"<br>IRI = {iri:.3g} m/km" if isinstance(iri, int | float) else ""
         fig.add_trace(
-            go.Scatter(
+            scatter(
                 x=[a, b],
                 y=[g, g],
                 mode="lines",
@@ -162,7 +161,7 @@ def fig_road_class(doc: Mapping[str, Any]) -> go.Figure:
     for key, dash in (("lower", "dash"), ("peak", "solid"), ("upper", "dash")):
         if isinstance(fuzzy.get(key), int | float):
             fig.add_trace(
-                go.Scatter(
+                scatter(
                     x=[x0, x1],
                     y=[float(fuzzy[key])] * 2,
                     mode="lines",
@@ -180,7 +179,7 @@ def fig_road_class(doc: Mapping[str, Any]) -> go.Figure:
     for g in limits:
         if g_lo <= g <= g_hi:
             fig.add_trace(
-                go.Scatter(
+                scatter(
                     x=[x0, x1],
                     y=[g, g],
                     mode="lines",

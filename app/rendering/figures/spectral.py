@@ -7,10 +7,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-import plotly.graph_objects as go
-
 from app.contract.results import AnalysisResult, SpectralEnvelope
 from app.engine.iso2631 import COMFORT_SCALE
+from app.rendering.figures._figure import Figure, scatter
 from app.rendering.figures.bounds import fig_bounds_of
 from app.rendering.figures.series import bound_series
 from app.rendering.figures.style import (
@@ -38,7 +37,7 @@ COMFORT_COLORS: tuple[str, ...] = ("#1a9850", "#91cf60", "#d9ef8b", "#fee08b", "
 """Band colours of the ISO 2631-1 Annex C classes, from "not uncomfortable" to "extremely"."""
 
 
-def fig_spectral_statistic(result: AnalysisResult, output: str, statistic: str) -> go.Figure:
+def fig_spectral_statistic(result: AnalysisResult, output: str, statistic: str) -> Figure:
     """The fuzzy spectral statistic as α against its α-cut bounds (with the cross-check hulls,
     like the history bound figures); ``weighted_rms`` carries the comfort scale's bands."""
     series = bound_series(result, output, statistic, "spectral")
@@ -49,7 +48,7 @@ def fig_spectral_statistic(result: AnalysisResult, output: str, statistic: str) 
     return fig
 
 
-def _add_comfort_scale(fig: go.Figure, lo: float, hi: float) -> None:
+def _add_comfort_scale(fig: Figure, lo: float, hi: float) -> None:
     """ISO 2631-1 Annex C classes as labelled vertical bands over ``[lo, hi]`` (and a margin).
     The standard's ranges overlap; each band is drawn over its whole range, so an overlap is
     darker and a value there belongs to two classes."""
@@ -80,7 +79,7 @@ def _add_comfort_scale(fig: go.Figure, lo: float, hi: float) -> None:
         rows += 1
     fig.update_xaxes(range=[x0, x1])
     fig.add_trace(  # a legend entry that says what the bands are
-        go.Scatter(
+        scatter(
             x=[None],
             y=[None],
             mode="markers",
@@ -90,10 +89,10 @@ def _add_comfort_scale(fig: go.Figure, lo: float, hi: float) -> None:
     )
 
 
-def spectral_statistic_builder(statistic: str) -> Callable[[AnalysisResult, str | None], go.Figure]:
+def spectral_statistic_builder(statistic: str) -> Callable[[AnalysisResult, str | None], Figure]:
     """The registry builder of ``spectral-<statistic>``."""
 
-    def build(result: AnalysisResult, output: str | None) -> go.Figure:
+    def build(result: AnalysisResult, output: str | None) -> Figure:
         assert output is not None
         return fig_spectral_statistic(result, output, statistic)
 
@@ -102,8 +101,8 @@ def spectral_statistic_builder(statistic: str) -> Callable[[AnalysisResult, str 
 
 def _fig_envelope(
     result: AnalysisResult, output: str, env: SpectralEnvelope, what: str, psd: bool
-) -> go.Figure:
-    fig = go.Figure()
+) -> Figure:
+    fig = Figure()
     unit = pretty_unit(env.unit)
     f = env.frequency_hz
     if psd and len(env.band_hz) == 2:
@@ -116,7 +115,7 @@ def _fig_envelope(
             layer="below",
         )
         fig.add_trace(
-            go.Scatter(
+            scatter(
                 x=[None],
                 y=[None],
                 mode="markers",
@@ -154,7 +153,7 @@ def _fig_envelope(
         )
     if env.nominal:
         fig.add_trace(
-            go.Scatter(
+            scatter(
                 x=json_list(f),
                 y=json_list([v if v > 0 else math.nan for v in env.nominal]),
                 mode="lines",
@@ -184,7 +183,7 @@ def _fig_envelope(
     return finish_figure(fig, f"{label}: {what} envelopes", sub, per_row=360)
 
 
-def fig_frf(result: AnalysisResult, output: str | None) -> go.Figure:
+def fig_frf(result: AnalysisResult, output: str | None) -> Figure:
     """FRF magnitude envelopes ``|H(f)|`` of ``output`` (log-log)."""
     assert output is not None
     env = result.outputs[output].frf
@@ -192,7 +191,7 @@ def fig_frf(result: AnalysisResult, output: str | None) -> go.Figure:
     return _fig_envelope(result, output, env, "|H(f)|", psd=False)
 
 
-def fig_psd(result: AnalysisResult, output: str | None) -> go.Figure:
+def fig_psd(result: AnalysisResult, output: str | None) -> Figure:
     """Response PSD envelopes ``S(f)`` of ``output`` (log-log) with the road's band marked."""
     assert output is not None
     env = result.outputs[output].psd

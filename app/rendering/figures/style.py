@@ -14,12 +14,11 @@ from collections.abc import Callable, Sequence
 from typing import Any, Literal
 
 import numpy as np
-import plotly.graph_objects as go
 from numpy.typing import ArrayLike, NDArray
-from plotly.subplots import make_subplots
 
 from app.contract import catalog
 from app.contract.results import AnalysisResult, InputSummary
+from app.rendering.figures._figure import Figure, make_subplots, scatter
 
 MAX_POINTS = 4000
 """Most points of one time-series trace after decimation."""
@@ -135,7 +134,7 @@ def json_list(values: ArrayLike) -> list[float | None]:
 
 
 def add_cut_segments(
-    fig: go.Figure,
+    fig: Figure,
     inp: InputSummary,
     name: str,
     unit: str,
@@ -151,7 +150,7 @@ def add_cut_segments(
     for alpha, cut in zip(inp.alphas, inp.cuts, strict=False):
         i = alphas.index(alpha)
         fig.add_trace(
-            go.Scatter(
+            scatter(
                 x=[cut.lower, cut.upper],
                 y=[alpha, alpha],
                 mode="lines+markers",
@@ -171,7 +170,7 @@ def add_cut_segments(
 
 
 def add_band(
-    fig: go.Figure,
+    fig: Figure,
     upper: dict[str, Any],
     lower: dict[str, Any],
     *,
@@ -184,9 +183,9 @@ def add_band(
     ``upper``/``lower`` hold each trace's own properties (``x``, ``y``, ``hovertemplate``,
     ``name``, ``showlegend``...)."""
     line = {"color": color, "width": 1}
-    fig.add_trace(go.Scatter(mode="lines", line=line, legendgroup=group, showlegend=False, **upper))
+    fig.add_trace(scatter(mode="lines", line=line, legendgroup=group, showlegend=False, **upper))
     fig.add_trace(
-        go.Scatter(
+        scatter(
             mode="lines", line=line, fill="tonexty", fillcolor=fillcolor, legendgroup=group, **lower
         )
     )
@@ -262,29 +261,28 @@ _AXIS_STYLE: dict[str, Any] = {
 }
 """The style of both axes of every figure."""
 
-_TEMPLATE = go.layout.Template(
-    layout=go.Layout(
-        font={
+_TEMPLATE: dict[str, Any] = {
+    "layout": {
+        "font": {
             "family": "system-ui, -apple-system, 'Segoe UI', Roboto, Helvetica, Arial, sans-serif",
             "size": 12,
             "color": "#222222",
         },
-        paper_bgcolor="#ffffff",
-        plot_bgcolor="#ffffff",
-        hovermode="closest",
-        hoverlabel={"align": "left"},
-        colorway=[COLORS["shape"], COLORS["lower"], COLORS["upper"], "#4d4d4d"],
-        xaxis=_AXIS_STYLE,
-        yaxis=_AXIS_STYLE,
-    )
-)
+        "paper_bgcolor": "#ffffff",
+        "plot_bgcolor": "#ffffff",
+        "hovermode": "closest",
+        "hoverlabel": {"align": "left"},
+        "colorway": [COLORS["shape"], COLORS["lower"], COLORS["upper"], "#4d4d4d"],
+        "xaxis": _AXIS_STYLE,
+        "yaxis": _AXIS_STYLE,
+    }
+}
+"""The layout template of every figure (plotly's ``layout.template``)."""
 
 
-def new_figure(
-    rows: int = 1, titles: Sequence[str] | None = None, gap_px: float = 90.0
-) -> go.Figure:
+def new_figure(rows: int = 1, titles: Sequence[str] | None = None, gap_px: float = 90.0) -> Figure:
     if rows == 1 and not titles:
-        return go.Figure()
+        return Figure()
     height = _height(rows)
     spacing = min(gap_px / height, 1.0 / max(rows - 1, 1) - 1e-6)
     return make_subplots(
@@ -300,7 +298,7 @@ def _wrap(text: str, width: int) -> list[str]:
     return textwrap.wrap(text, width=width, break_long_words=False) or [""]
 
 
-def add_caption(fig: go.Figure, text: str, row: int) -> None:
+def add_caption(fig: Figure, text: str, row: int) -> None:
     """A one-line note above subplot ``row`` (1-based) of a one-column figure, at its left."""
     fig.add_annotation(
         text=text,
@@ -315,8 +313,8 @@ def add_caption(fig: go.Figure, text: str, row: int) -> None:
 
 
 def finish_figure(
-    fig: go.Figure, title: str, subtitle: str = "", rows: int = 1, per_row: int = 260
-) -> go.Figure:
+    fig: Figure, title: str, subtitle: str = "", rows: int = 1, per_row: int = 260
+) -> Figure:
     """Shared layout: compact template, wrapped title and subtitle (they stay readable in a
     narrow window), legend below the plot."""
     tl = _wrap(title, 50)
@@ -352,8 +350,7 @@ def finish_figure(
         },
         showlegend=True,
     )
-    for ann in fig.layout.annotations or ():  # subplot titles
-        ann.update(font={"size": 12})
+    fig.update_annotations(font={"size": 12})  # the subplot titles
     return fig
 
 

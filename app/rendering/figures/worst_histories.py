@@ -13,9 +13,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import plotly.graph_objects as go
 
 from app.contract.results import AnalysisResult, WorstCaseHistory
+from app.rendering.figures._figure import Figure, scatter
 from app.rendering.figures.style import (
     COLORS,
     alpha_text,
@@ -133,7 +133,7 @@ def _lanes(keys: list[str], lo: float, hi: float) -> dict[str, tuple[float, floa
     return {c: (hi - (i + 1) * h + 0.05 * h, hi - i * h - 0.05 * h) for i, c in enumerate(corners)}
 
 
-def fig_worst_histories(result: AnalysisResult, output: str | None) -> go.Figure:
+def fig_worst_histories(result: AnalysisResult, output: str | None) -> Figure:
     assert output is not None
     out = result.outputs[output]
     unit = pretty_unit(out.unit)
@@ -163,7 +163,7 @@ def fig_worst_histories(result: AnalysisResult, output: str | None) -> go.Figure
             xs, ys = _bands(iv, *lanes[corner])
             color = STATE_COLORS[state]
             fig.add_trace(
-                go.Scatter(
+                scatter(
                     x=xs,
                     y=ys,
                     mode="lines",
@@ -193,7 +193,7 @@ def fig_worst_histories(result: AnalysisResult, output: str | None) -> go.Figure
                 )
         color = COLORS[w.side]
         fig.add_trace(
-            go.Scatter(
+            scatter(
                 x=float_series(t[idx]),
                 y=float_series(v[idx]),
                 mode="lines",
