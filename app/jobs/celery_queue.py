@@ -17,6 +17,10 @@ imports the tasks nor the numerical code. Delivery guarantees, and why each sett
   by its worker, and a reaper requeues a slot whose lease expired (:mod:`app.jobs.reaper`,
   ``lease_seconds``); the late redelivery finds the job finished, or running under a live lease,
   and is skipped.
+- ``unacked_mutex_expire`` (:data:`UNACKED_MUTEX_EXPIRE_S`): a worker requeues the messages of
+  lost workers under a Redis lock; one killed while it holds the lock leaves it behind until the
+  lock expires, and no worker requeues anything until then (kombu's default: 5 minutes). A
+  requeue holds the lock for milliseconds, so 30 s is ample.
 - split jobs are a group of ``fuzzyride.run_part`` tasks; the part that completes the set sends
   ``fuzzyride.merge_job`` (not a chord: a chord's counter would wait for a lost part's original
   message, whereas a reaped part is sent again as a new message).
@@ -35,6 +39,9 @@ from celery import Celery
 from app.settings import Settings
 
 __all__ = ["MERGE_JOB", "QUEUE", "RUN_JOB", "RUN_PART", "CeleryQueue", "make_celery"]
+
+UNACKED_MUTEX_EXPIRE_S = 30
+"""How long a dead worker's requeue lock can block the requeue of lost messages [s] (above)."""
 
 QUEUE = "fuzzyride"
 """The Celery queue of analysis tasks (not ``celery``, to share a Redis with other apps)."""
@@ -56,6 +63,7 @@ def make_celery(settings: Settings, include: Sequence[str] = ()) -> Celery:
         "global_keyprefix": f"{settings.key_prefix}:celery:",
         "unacked_restore_interval": settings.unacked_restore_interval_s,
         "unacked_restore_throttle": 1,
+        "unacked_mutex_expire": UNACKED_MUTEX_EXPIRE_S,
     }
     celery_app = Celery("fuzzyride", broker=url, backend=url, include=list(include))
     celery_app.conf.update(

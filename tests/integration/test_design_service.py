@@ -170,13 +170,35 @@ def test_two_workers_give_the_same_best_design(
     assert "warmed up in" not in second.log.read_text(errors="replace"), second.tail()
 
 
+def hold_the_requeue_lock_as_a_dead_worker_would(redis_url: str) -> None:
+    """The worst moment for a SIGKILL: while the worker holds the lock under which workers
+    requeue the messages of lost workers (kombu's ``unacked_mutex``), which then stays until it
+    expires. The lock taken here, as kombu takes it, with the configured expiry: the lost part
+    must still come back within the test's wait (with kombu's default of 5 minutes it did not)."""
+    import redis
+
+    from app.jobs.celery_queue import make_celery
+    from app.settings import Settings
+
+    settings = Settings(redis_url=redis_url)
+    options = make_celery(settings).conf.broker_transport_options
+    name = f"{options['global_keyprefix']}unacked_mutex"
+    expire = float(options.get("unacked_mutex_expire", 300))
+    client = redis.Redis.from_url(redis_url)
+    try:
+        client.lock(name, timeout=expire).acquire(blocking=False)  # held by nobody alive
+    finally:
+        client.close()
+
+
 def test_a_lost_worker_loses_no_design(
     own_redis: RedisServer,
     start_worker: Callable[..., WorkerProcess],
     start_api: Callable[..., LiveAPI],
 ) -> None:
-    """SIGKILL the only worker mid-design: its unacknowledged part comes back (visibility
-    timeout) to a restarted worker and the job ends with exactly the local driver's designs."""
+    """SIGKILL the only worker mid-design, at the worst moment (holding the requeue lock): its
+    unacknowledged part comes back (visibility timeout) to a restarted worker and the job ends
+    with exactly the local driver's designs."""
     # the visibility timeout short (the lost part comes back after it), the time limits below it
     # still far above the longest task (the best design's analysis: about 3 s on a busy machine)
     limits = {"soft_time_limit_s": 8, "hard_time_limit_s": 9, "visibility_timeout_s": 10}
@@ -194,6 +216,7 @@ def test_a_lost_worker_loses_no_design(
 
         wait_for(two_generations, 120, interval=0.02, what="two design generations")
         doomed.kill(signal.SIGKILL)
+        hold_the_requeue_lock_as_a_dead_worker_would(own_redis.url)
         assert http.get(f"/api/v1/analyses/{jid}").json()["status"] == "running"
         start_worker(own_redis.url, name="restarted", **limits)
         doc, _ = watch(http, jid, 240)
