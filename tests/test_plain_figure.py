@@ -5,6 +5,7 @@ unchanged."""
 
 from __future__ import annotations
 
+import base64
 import copy
 import json
 import re
@@ -239,6 +240,43 @@ def test_every_figure_family_draws_what_plotly_draws(preset_results: dict[str, A
             assert isinstance(ref, go.Figure)
             assert ours == doc_of(ref), (preset, name, differences(doc_of(ref), ours))
     assert {"inputs", "road", "output", "envelope", "limits", "elements", "pbox", "design"} <= kinds
+
+
+def plotly_plain_json(doc: dict[str, Any]) -> Any:
+    """A figure's document as plain JSON the way plotly writes it: its typed arrays decoded to
+    lists of floats and everything through plotly's JSON encoder (non-finite → null)."""
+
+    def plain(obj: Any) -> Any:
+        if isinstance(obj, np.ndarray):
+            return obj.astype(float).ravel().tolist()
+        if isinstance(obj, dict):
+            if "bdata" in obj and "dtype" in obj:
+                raw = base64.b64decode(obj["bdata"])
+                return plain(np.frombuffer(raw, dtype=np.dtype(obj["dtype"])))
+            return {k: plain(v) for k, v in obj.items()}
+        if isinstance(obj, list | tuple):
+            return [plain(v) for v in obj]
+        return obj
+
+    return json.loads(json.dumps(plain(doc), cls=PlotlyJSONEncoder))
+
+
+def test_the_api_s_figure_json_is_plotly_s_document_as_plain_json(
+    preset_results: dict[str, Any],
+) -> None:
+    """figure_doc (the API's and the worker's figure JSON) is the plotly document with plain
+    arrays, for every figure of the presets; strict JSON (no NaN, no typed arrays)."""
+    from app.rendering.figures import build_all, figure_doc
+
+    n = 0
+    for preset, result in preset_results.items():
+        for name, fig in build_all(result).items():
+            doc = figure_doc(fig)
+            ref = plotly_plain_json(fig.to_plotly_json())
+            assert doc == ref, (preset, name, differences(ref, doc))
+            assert "bdata" not in json.dumps(doc, allow_nan=False)
+            n += 1
+    assert n > 100
 
 
 def differences(a: Any, b: Any, path: str = "") -> list[str]:

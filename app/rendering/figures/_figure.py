@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import math
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -59,7 +60,7 @@ def _value(v: Any, top: bool = True) -> Any:
         _merge(out, v)
         return out
     if isinstance(v, np.ndarray):
-        if top and v.ndim > 0 and v.dtype.kind in "uifcMmb":
+        if top and v.ndim > 0 and v.dtype.kind in "uifb":
             return v
         return v.item() if v.ndim == 0 else [_value(e, False) for e in v]
     if isinstance(v, list | tuple):
@@ -134,6 +135,20 @@ def _view(v: Any) -> Any:
         return View(v)
     if isinstance(v, list) and v and isinstance(v[0], dict):
         return tuple(View(e) for e in v)
+    return v
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _plain(e) for k, e in v.items()}
+    if isinstance(v, list | tuple):
+        return [_plain(e) for e in v]
+    if isinstance(v, np.ndarray):
+        return [x if math.isfinite(x) else None for x in v.astype(float).ravel().tolist()]
+    if isinstance(v, float | np.floating) and not math.isfinite(v):
+        return None
+    if isinstance(v, np.generic):
+        return v.item()
     return v
 
 
@@ -240,6 +255,20 @@ class Figure:
         return doc
 
     to_dict = to_plotly_json
+
+    def to_plain_json(self) -> dict[str, Any]:
+        """The document of :meth:`to_plotly_json` as plain JSON values, for any plotly.js: every
+        numpy array a list of floats, every non-finite number None (JSON's null, as plotly's
+        JSON encoder writes it); a new structure (the figure is not changed)."""
+        layout = (
+            self._layout
+            if "template" in self._layout
+            else {
+                **self._layout,
+                "template": _default_template(),
+            }
+        )
+        return {"data": _plain(self._traces), "layout": _plain(layout)}
 
     def to_html(self, **kwargs: Any) -> str:
         """``plotly.io.to_html`` of this figure (its arguments)."""

@@ -8,14 +8,8 @@ by name.
 
 from __future__ import annotations
 
-import base64
-import json
-import math
 from collections.abc import Callable
 from typing import Any, NamedTuple
-
-import numpy as np
-from plotly.utils import PlotlyJSONEncoder
 
 from app.contract.catalog import SPECTRAL_STATISTICS
 from app.contract.catalog import statistic as _statistic
@@ -261,25 +255,10 @@ def figure_json(result: AnalysisResult, name: str) -> dict[str, Any]:
 
 
 def figure_doc(fig: Figure) -> dict[str, Any]:
-    """A built figure as :func:`figure_json` gives it (the figure is not changed)."""
-    plain = _plain_arrays(fig.to_plotly_json())
-    doc: dict[str, Any] = json.loads(json.dumps(plain, cls=PlotlyJSONEncoder))
-    return doc
-
-
-def _plain_arrays(obj: Any) -> Any:
-    """``obj`` with every numpy array as a plain list (non-finite → None): the API's figures are
-    read by any plotly.js, so no typed-array (``bdata``) encoding."""
-    if isinstance(obj, np.ndarray):
-        return [v if math.isfinite(v) else None for v in obj.astype(float).ravel().tolist()]
-    if isinstance(obj, dict):
-        if "bdata" in obj and "dtype" in obj:  # plotly's typed array: {"dtype", "bdata"[, "shape"]}
-            arr = np.frombuffer(base64.b64decode(obj["bdata"]), dtype=np.dtype(obj["dtype"]))
-            return _plain_arrays(arr)
-        return {k: _plain_arrays(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_plain_arrays(v) for v in obj]
-    return obj
+    """A built figure as :func:`figure_json` gives it (the figure is not changed): builtin types
+    only, every array a plain list (non-finite → None), no typed-array (``bdata``) encoding, so
+    that any plotly.js reads it."""
+    return fig.to_plain_json()
 
 
 def build_all(result: AnalysisResult) -> dict[str, Figure]:
