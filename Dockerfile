@@ -33,6 +33,12 @@ ENV FUZZYRIDE_DATA_DIR=/data \
     FUZZYRIDE_FRONTEND_DIR=/srv/fuzzyride/frontend \
     NUMBA_CACHE_DIR=/cache/numba
 
+# The numba kernels of a quarter-car job compiled into the image's cache (NUMBA_CACHE_DIR), by a
+# run of the quick preset: a new container's first job (each worker's, each CLI run's) then loads
+# them instead of compiling them (about 12 s of 2 cores). Where the image runs on another CPU than
+# the one it was built on, numba sees its cache does not fit and compiles them again.
+RUN fuzzyride run preset:quick --workers 2 --quiet --out /tmp/warm-up && rm -rf /tmp/warm-up
+
 EXPOSE 8000
 # Standalone (no compose): the embedded default needs a redis-server, which this image lacks;
 # give it FUZZYRIDE_REDIS_URL.
