@@ -191,13 +191,27 @@ def hold_the_requeue_lock_as_a_dead_worker_would(redis_url: str) -> None:
         client.close()
 
 
+def part_in_flight(worker: WorkerProcess) -> str | None:
+    """The task id of the design part that ``worker`` last received, once it has received one of
+    a generation it dispatched last and not finished it yet; None otherwise."""
+    lines = worker.log.read_text(errors="replace").splitlines()
+    dispatched = max(
+        (i for i, ln in enumerate(lines) if "dispatched design generation" in ln), default=-1
+    )
+    for line in reversed(lines[dispatched + 1 :]):
+        if "fuzzyride.run_design_part[" in line:
+            task = line.split("fuzzyride.run_design_part[", 1)[1].split("]", 1)[0]
+            return task if line.rstrip().endswith("received") else None
+    return None
+
+
 def test_a_lost_worker_loses_no_design(
     own_redis: RedisServer,
     start_worker: Callable[..., WorkerProcess],
     start_api: Callable[..., LiveAPI],
 ) -> None:
-    """SIGKILL the only worker mid-design, at the worst moment (holding the requeue lock): its
-    unacknowledged part comes back (visibility timeout) to a restarted worker and the job ends
+    """SIGKILL the only worker while a design part runs, and as if it held the requeue lock at
+    that moment: the part comes back (visibility timeout) to a restarted worker and the job ends
     with exactly the local driver's designs."""
     # the visibility timeout short (the lost part comes back after it), the time limits below it
     # still far above the longest task (the best design's analysis: about 3 s on a busy machine)
@@ -215,13 +229,23 @@ def test_a_lost_worker_loses_no_design(
             return bool(d["status"] == "running" and d["progress"] >= 0.9 * 16 / 80 - 1e-6)
 
         wait_for(two_generations, 120, interval=0.02, what="two design generations")
+        # the kill while a part of the next generation runs (received: recorded as
+        # unacknowledged; with one process and a prefetch of one, nothing else is being fetched),
+        # not while the worker fetches it: the broker pops a message before it records it as
+        # unacknowledged, and a SIGKILL in between loses it (README: Reliability, residual windows)
+        in_flight = wait_for(
+            lambda: part_in_flight(doomed), 60, interval=0.002, what="a design part running"
+        )
         doomed.kill(signal.SIGKILL)
         hold_the_requeue_lock_as_a_dead_worker_would(own_redis.url)
         assert http.get(f"/api/v1/analyses/{jid}").json()["status"] == "running"
-        start_worker(own_redis.url, name="restarted", **limits)
+        restarted = start_worker(own_redis.url, name="restarted", **limits)
         doc, _ = watch(http, jid, 240)
         assert doc["status"] == "succeeded", doc
         design = http.get(f"/api/v1/analyses/{jid}/result").json()["design"]
+    if f"[{in_flight}] succeeded" not in doomed.log.read_text(errors="replace"):
+        # it was running at the kill: it came back, past the visibility timeout and the lock
+        assert f"[{in_flight}] received" in restarted.log.read_text(errors="replace")
     local = parse_spec(spec)
     _, docs = run_design(local, workers=1)
     expected = design_section(local, docs)
