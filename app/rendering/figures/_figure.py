@@ -33,7 +33,7 @@ from __future__ import annotations
 import copy
 import functools
 import math
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -117,15 +117,6 @@ class View:
     def __getattr__(self, name: str) -> Any:
         return _view(self._d.get(name))
 
-    def __getitem__(self, name: str) -> Any:
-        return _view(self._d[name])
-
-    def __contains__(self, name: object) -> bool:
-        return name in self._d
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._d)
-
     def __repr__(self) -> str:
         return f"View({self._d!r})"
 
@@ -173,11 +164,6 @@ class Figure:
     @property
     def layout(self) -> View:
         return View(self._layout)
-
-    @property
-    def layout_dict(self) -> dict[str, Any]:
-        """The layout itself (changed in place by the methods)."""
-        return self._layout
 
     # ---- changing
     def add_trace(
@@ -247,28 +233,21 @@ class Figure:
         a deep copy, numpy arrays as typed arrays, plotly's default template if none is set."""
         from _plotly_utils.utils import convert_to_base64
 
-        layout = copy.deepcopy(self._layout)
-        if "template" not in layout:
-            layout["template"] = copy.deepcopy(_default_template())
-        doc = {"data": copy.deepcopy(self._traces), "layout": layout}
+        doc = {"data": copy.deepcopy(self._traces), "layout": copy.deepcopy(self._templated())}
         convert_to_base64(doc)
         return doc
-
-    to_dict = to_plotly_json
 
     def to_plain_json(self) -> dict[str, Any]:
         """The document of :meth:`to_plotly_json` as plain JSON values, for any plotly.js: every
         numpy array a list of floats, every non-finite number None (JSON's null, as plotly's
         JSON encoder writes it); a new structure (the figure is not changed)."""
-        layout = (
-            self._layout
-            if "template" in self._layout
-            else {
-                **self._layout,
-                "template": _default_template(),
-            }
-        )
-        return {"data": _plain(self._traces), "layout": _plain(layout)}
+        return {"data": _plain(self._traces), "layout": _plain(self._templated())}
+
+    def _templated(self) -> dict[str, Any]:
+        """The layout, with plotly's default template where none is set (not copied)."""
+        if "template" in self._layout:
+            return self._layout
+        return {**self._layout, "template": _default_template()}
 
     def to_html(self, **kwargs: Any) -> str:
         """``plotly.io.to_html`` of this figure (its arguments)."""
@@ -312,7 +291,7 @@ class Figure:
         col: int | None,
         span: str,
     ) -> Figure:
-        if self._rows and row is None and self._rows > 1:
+        if row is None and self._rows > 1:
             raise ValueError("a spanning shape on a grid of several subplots needs its row")
         if row is not None and self._rows:
             self._require_grid(row, col)
@@ -344,8 +323,10 @@ def make_subplots(
     annotations = []
     for r in range(rows):  # r = 0 is the top row: plotly's grid read bottom-up
         g = rows - 1 - r
-        y_s = min(max(sum(heights[:g]) + g * vertical_spacing, 0.0), 1.0)
-        y_e = min(max(sum(heights[:g]) + g * vertical_spacing + heights[-1 - r], 0.0), 1.0)
+        # plotly's own sums (not g * (height + spacing)), so that the domains are its bits
+        start = sum(heights[:g]) + g * vertical_spacing
+        y_s = min(max(start, 0.0), 1.0)
+        y_e = min(max(start + heights[-1 - r], 0.0), 1.0)
         s = _axis_suffix(r + 1)
         fig._layout[f"xaxis{s}"] = {"anchor": f"y{s}", "domain": [0.0, 1.0]}
         fig._layout[f"yaxis{s}"] = {"anchor": f"x{s}", "domain": [y_s, y_e]}
